@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.20)
+project(smctune VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Tuning sliding-mode controllers of robot manipulators")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SMCTUNE_BUILD_TESTS "Build the test suite" ON)
+option(SMCTUNE_BUILD_BENCH "Build the benchmarks" ON)
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
+# Shipped data (parameter sets, default gains, experiments) is found at run time in the source tree
+# when it exists (build tree use), otherwise in the install prefix.
+set(SMCTUNE_SOURCE_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
+set(SMCTUNE_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/smctune")
+
+function(smctune_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(optim)
+add_subdirectory(experiments)
+
+if(SMCTUNE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SMCTUNE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# ---- install: headers, libraries, data and a CMake package -------------------------------------
+include(CMakePackageConfigHelpers)
+install(DIRECTORY core/include/ optim/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smctune)
+install(EXPORT smctuneTargets NAMESPACE smctune::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smctune)
+configure_package_config_file(core/smctuneConfig.cmake.in
+  "${PROJECT_BINARY_DIR}/smctuneConfig.cmake"
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smctune)
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/smctuneConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES "${PROJECT_BINARY_DIR}/smctuneConfig.cmake"
+              "${PROJECT_BINARY_DIR}/smctuneConfigVersion.cmake"
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smctune)

@@ -1,0 +1,33 @@
+configure_file(version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/smctune/version.hpp" @ONLY)
+
+set(git_commit_cpp "${CMAKE_CURRENT_BINARY_DIR}/git_commit.cpp")
+add_custom_target(smctune_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${git_commit_cpp}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+  BYPRODUCTS ${git_commit_cpp})
+
+add_library(smctune_core
+  ${git_commit_cpp}
+  src/json_io.cpp
+  src/model.cpp
+  src/kinematics.cpp
+  src/dynamics.cpp
+)
+add_library(smctune::core ALIAS smctune_core)
+set_target_properties(smctune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME smctune_core)
+target_include_directories(smctune_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(smctune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_definitions(smctune_core PRIVATE
+  SMCTUNE_SOURCE_DATA_DIR="${SMCTUNE_SOURCE_DATA_DIR}"
+  SMCTUNE_INSTALL_DATA_DIR="${SMCTUNE_INSTALL_DATA_DIR}")
+smctune_warnings(smctune_core)
+add_dependencies(smctune_core smctune_git_commit)
+
+install(TARGETS smctune_core EXPORT smctuneTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/include/smctune/version.hpp"
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/smctune)

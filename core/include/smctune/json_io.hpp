@@ -1,0 +1,62 @@
+#pragma once
+// Strict JSON reading for user files: every failure is an InputError "<file>: <field>: <problem>
+// (got <value>)", unknown keys included, so that typos never pass silently.
+#include <initializer_list>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/types.hpp"
+
+namespace smctune {
+
+[[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
+                       const std::string& value);
+[[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
+                       double value);
+
+/// Parses a file; a missing file or a syntax error is an InputError naming the file.
+nlohmann::json read_json_file(const std::string& path);
+/// Writes `content` to `path` atomically (temporary file in the same directory, then rename).
+void write_file_atomic(const std::string& path, const std::string& content);
+
+/// A view of one JSON object in a user file, remembering where it is (`prefix`) for messages.
+class JsonReader {
+ public:
+  JsonReader(const nlohmann::json& node, std::string source, std::string prefix = "");
+
+  /// Rejects any key not in `allowed`, naming it and listing the allowed ones.
+  void allow_keys(std::initializer_list<const char*> allowed) const;
+  bool has(const char* key) const;
+
+  double get_number(const char* key) const;  ///< required, finite
+  double get_number(const char* key, double fallback) const;
+  long long get_integer(const char* key) const;
+  long long get_integer(const char* key, long long fallback) const;
+  bool get_bool(const char* key, bool fallback) const;
+  std::string get_string(const char* key) const;
+  std::string get_string(const char* key, const std::string& fallback) const;
+  template <int N>
+  Eigen::Matrix<double, N, 1> get_vec(const char* key) const {
+    const nlohmann::json& a = array(key, N);
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v[i] = number_at(a[i], field(key) + "[" + std::to_string(i) + "]");
+    return v;
+  }
+  /// A 3x3 matrix as three rows of three numbers.
+  Mat3 get_mat3(const char* key) const;
+
+  JsonReader object(const char* key) const;                    ///< required object
+  const nlohmann::json& array(const char* key, int size = -1) const;  ///< size -1: any length
+  const nlohmann::json& node() const { return node_; }
+  const std::string& source() const { return source_; }
+  std::string field(const std::string& key) const;
+  double number_at(const nlohmann::json& v, const std::string& field_name) const;
+
+ private:
+  const nlohmann::json& required(const char* key) const;
+  const nlohmann::json& node_;
+  std::string source_, prefix_;
+};
+
+}  // namespace smctune

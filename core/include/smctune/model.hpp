@@ -1,0 +1,91 @@
+#pragma once
+// The immutable robot model: a standard-DH serial arm with rigid links, armature and a tool payload.
+//
+// Conventions (docs/MODEL.md): standard (distal) DH, A_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i);
+// joint i turns about z_{i-1}; link i is fixed to frame i, and its mass properties (centre of mass,
+// inertia about the centre of mass) are expressed in frame i. Gravity is a vector in the base frame.
+#include <array>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "smctune/types.hpp"
+
+namespace smctune {
+
+/// One rigid link, as read from a parameter file (frame i coordinates).
+struct LinkParams {
+  double d = 0, a = 0, alpha = 0;  ///< DH parameters [m, m, rad]
+  double mass = 0;                 ///< [kg], > 0
+  Vec3 com = Vec3::Zero();         ///< centre of mass in frame i [m]
+  Mat3 inertia = Mat3::Zero();     ///< rotational inertia about the CoM, frame i axes [kg m^2], SPD
+};
+
+/// A point-mass tool payload fixed to the flange (frame 6).
+struct Payload {
+  double mass = 0;          ///< [kg], >= 0
+  Vec3 com = Vec3::Zero();  ///< in frame 6 [m]
+};
+
+/// A parameter set as stored in data/*.json. Plain data; `validate` checks it, `RobotModel` compiles it.
+struct RobotParams {
+  std::string name;
+  std::string provenance;  ///< where the numbers come from
+  std::array<LinkParams, kDof> links;
+  Vec6 armature = Vec6::Zero();  ///< reflected rotor inertia per joint [kg m^2], >= 0
+  Payload payload;
+  Vec3 gravity = Vec3(0, 0, -9.81);  ///< [m/s^2], base frame
+  Vec6 torque_limit;                 ///< symmetric |tau_i| <= limit [N m], > 0
+  Vec6 velocity_limit;               ///< |dq_i| <= limit [rad/s], > 0
+  Vec6 position_min, position_max;   ///< joint range [rad], min < max
+
+  /// Throws InputError naming `source` (a file name), the field and its value on the first violation.
+  void validate(const std::string& source) const;
+};
+
+/// Reads and validates a parameter file (unknown keys are errors).
+RobotParams load_robot_params(const std::string& path);
+/// Same, from an already parsed document; `source` names it in error messages.
+RobotParams robot_params_from_json(const nlohmann::json& doc, const std::string& source);
+nlohmann::json to_json(const RobotParams& params);
+
+/// Resolves a parameter-set argument: a shipped name ("paper", "ur-official") or a path to a file.
+RobotParams resolve_robot_params(const std::string& name_or_path);
+
+/// Mass properties of one link in the form the recursions use, about the frame-i origin.
+struct LinkInertia {
+  double mass = 0;
+  Vec3 first_moment = Vec3::Zero();  ///< mass * CoM, frame i [kg m]
+  Mat3 inertia_origin = Mat3::Zero();  ///< rotational inertia about the frame-i origin [kg m^2]
+};
+
+/// The compiled, immutable model. Built once from RobotParams (payload merged into link 6, sines and
+/// cosines of alpha and the DH offsets precomputed) and shared read-only by every thread.
+class RobotModel {
+ public:
+  explicit RobotModel(RobotParams params);  ///< validates `params` first
+
+  const RobotParams& params() const { return params_; }
+  const std::string& name() const { return params_.name; }
+
+  // Per-link constants used by kinematics and dynamics (index 0..5 = joint/link 1..6).
+  double sin_alpha(int i) const { return sa_[i]; }
+  double cos_alpha(int i) const { return ca_[i]; }
+  /// Origin of frame i seen from frame i-1's origin, in frame i: (a, d sin alpha, d cos alpha).
+  const Vec3& p_star(int i) const { return p_star_[i]; }
+  /// Link i's mass properties; for link 6 the payload is included.
+  const LinkInertia& link(int i) const { return link_[i]; }
+  const Vec6& armature() const { return params_.armature; }
+  const Vec3& gravity() const { return params_.gravity; }
+
+ private:
+  RobotParams params_;
+  std::array<double, kDof> sa_{}, ca_{};
+  std::array<Vec3, kDof> p_star_;
+  std::array<LinkInertia, kDof> link_;
+};
+
+/// Directory holding the shipped data files (source tree if present, else the install prefix).
+std::string data_dir();
+
+}  // namespace smctune

@@ -1,0 +1,224 @@
+#include "smctune/model.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <nlohmann/json.hpp>
+
+#include "smctune/json_io.hpp"
+
+namespace smctune {
+namespace {
+
+using nlohmann::json;
+
+std::string vec_str(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << '[';
+  for (Eigen::Index i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
+  os << ']';
+  return os.str();
+}
+
+std::string mat_str(const Mat3& m) {
+  std::ostringstream os;
+  os.precision(10);
+  os << '[';
+  for (int r = 0; r < 3; ++r) os << (r ? ", " : "") << vec_str(m.row(r).transpose());
+  os << ']';
+  return os.str();
+}
+
+void check_inertia(const std::string& source, const std::string& field, const Mat3& I) {
+  const double scale = I.cwiseAbs().maxCoeff();
+  if (!I.allFinite()) fail(source, field, "must be finite", mat_str(I));
+  if ((I - I.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(scale, 1e-300))
+    fail(source, field, "must be symmetric", mat_str(I));
+  const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Mat3>(I, Eigen::EigenvaluesOnly)
+                                .eigenvalues();  // ascending
+  if (!(e[0] > 0)) fail(source, field, "must be positive definite (principal moments " +
+                                           vec_str(e) + ")", mat_str(I));
+  // the largest principal moment cannot exceed the sum of the other two (physical rigid body)
+  if (e[2] > (e[0] + e[1]) * (1 + 1e-9))
+    fail(source, field, "breaks the triangle inequality of principal moments " + vec_str(e),
+         mat_str(I));
+}
+
+}  // namespace
+
+void RobotParams::validate(const std::string& source) const {
+  if (name.empty()) fail(source, "name", "must not be empty", "\"\"");
+  for (int i = 0; i < kDof; ++i) {
+    const LinkParams& L = links[i];
+    const std::string p = "links[" + std::to_string(i) + "]";
+    const std::string j = "[" + std::to_string(i) + "]";
+    if (!std::isfinite(L.d)) fail(source, "dh.d" + j, "must be finite", L.d);
+    if (!std::isfinite(L.a)) fail(source, "dh.a" + j, "must be finite", L.a);
+    if (!std::isfinite(L.alpha)) fail(source, "dh.alpha" + j, "must be finite", L.alpha);
+    if (!(L.mass > 0) || !std::isfinite(L.mass)) fail(source, p + ".mass", "must be > 0", L.mass);
+    if (!L.com.allFinite()) fail(source, p + ".com", "must be finite", vec_str(L.com));
+    check_inertia(source, p + ".inertia", L.inertia);
+  }
+  auto check_vec = [&](const std::string& field, const Vec6& v, bool positive) {
+    for (int i = 0; i < kDof; ++i) {
+      const std::string f = field + "[" + std::to_string(i) + "]";
+      if (!std::isfinite(v[i])) fail(source, f, "must be finite", v[i]);
+      if (positive && !(v[i] > 0)) fail(source, f, "must be > 0", v[i]);
+    }
+  };
+  check_vec("limits.torque", torque_limit, true);
+  check_vec("limits.velocity", velocity_limit, true);
+  check_vec("limits.position_min", position_min, false);
+  check_vec("limits.position_max", position_max, false);
+  for (int i = 0; i < kDof; ++i)
+    if (!(position_min[i] < position_max[i]))
+      fail(source, "limits.position_min[" + std::to_string(i) + "]",
+           "must be below limits.position_max (" + std::to_string(position_max[i]) + ")",
+           position_min[i]);
+  check_vec("armature", armature, false);
+  for (int i = 0; i < kDof; ++i)
+    if (armature[i] < 0) fail(source, "armature[" + std::to_string(i) + "]", "must be >= 0",
+                              armature[i]);
+  if (!std::isfinite(payload.mass) || payload.mass < 0)
+    fail(source, "payload.mass", "must be >= 0", payload.mass);
+  if (!payload.com.allFinite()) fail(source, "payload.com", "must be finite", vec_str(payload.com));
+  if (!gravity.allFinite()) fail(source, "gravity", "must be finite", vec_str(gravity));
+}
+
+RobotParams robot_params_from_json(const json& doc, const std::string& source) {
+  JsonReader r(doc, source);
+  RobotParams p;
+  r.allow_keys({"name", "provenance", "dh", "links", "limits", "armature", "payload", "gravity"});
+  p.name = r.get_string("name");
+  p.provenance = r.get_string("provenance");
+  {
+    JsonReader dh = r.object("dh");
+    dh.allow_keys({"d", "a", "alpha"});
+    const Vec6 d = dh.get_vec<kDof>("d"), a = dh.get_vec<kDof>("a"),
+               alpha = dh.get_vec<kDof>("alpha");
+    for (int i = 0; i < kDof; ++i) {
+      p.links[i].d = d[i];
+      p.links[i].a = a[i];
+      p.links[i].alpha = alpha[i];
+    }
+  }
+  {
+    const json& links = r.array("links", kDof);
+    for (int i = 0; i < kDof; ++i) {
+      JsonReader L(links[i], source, "links[" + std::to_string(i) + "]");
+      L.allow_keys({"mass", "com", "inertia", "note"});
+      p.links[i].mass = L.get_number("mass");
+      p.links[i].com = L.get_vec<3>("com");
+      p.links[i].inertia = L.get_mat3("inertia");
+    }
+  }
+  {
+    JsonReader lim = r.object("limits");
+    lim.allow_keys({"torque", "velocity", "position_min", "position_max"});
+    p.torque_limit = lim.get_vec<kDof>("torque");
+    p.velocity_limit = lim.get_vec<kDof>("velocity");
+    p.position_min = lim.get_vec<kDof>("position_min");
+    p.position_max = lim.get_vec<kDof>("position_max");
+  }
+  if (r.has("armature")) p.armature = r.get_vec<kDof>("armature");
+  if (r.has("payload")) {
+    JsonReader pl = r.object("payload");
+    pl.allow_keys({"mass", "com"});
+    p.payload.mass = pl.get_number("mass");
+    p.payload.com = pl.get_vec<3>("com");
+  }
+  if (r.has("gravity")) p.gravity = r.get_vec<3>("gravity");
+  p.validate(source);
+  return p;
+}
+
+RobotParams load_robot_params(const std::string& path) {
+  return robot_params_from_json(read_json_file(path), path);
+}
+
+json to_json(const RobotParams& p) {
+  json dh = {{"d", json::array()}, {"a", json::array()}, {"alpha", json::array()}};
+  json links = json::array();
+  for (const LinkParams& L : p.links) {
+    dh["d"].push_back(L.d);
+    dh["a"].push_back(L.a);
+    dh["alpha"].push_back(L.alpha);
+    json I = json::array();
+    for (int r = 0; r < 3; ++r) I.push_back({L.inertia(r, 0), L.inertia(r, 1), L.inertia(r, 2)});
+    links.push_back({{"mass", L.mass}, {"com", {L.com.x(), L.com.y(), L.com.z()}}, {"inertia", I}});
+  }
+  auto v6 = [](const Vec6& v) { return std::vector<double>(v.data(), v.data() + kDof); };
+  auto v3 = [](const Vec3& v) { return std::vector<double>(v.data(), v.data() + 3); };
+  return {{"name", p.name},
+          {"provenance", p.provenance},
+          {"dh", dh},
+          {"links", links},
+          {"limits",
+           {{"torque", v6(p.torque_limit)},
+            {"velocity", v6(p.velocity_limit)},
+            {"position_min", v6(p.position_min)},
+            {"position_max", v6(p.position_max)}}},
+          {"armature", v6(p.armature)},
+          {"payload", {{"mass", p.payload.mass}, {"com", v3(p.payload.com)}}},
+          {"gravity", v3(p.gravity)}};
+}
+
+std::string data_dir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("SMCTUNE_DATA_DIR"); env && *env) return env;
+  if (fs::is_directory(SMCTUNE_SOURCE_DATA_DIR)) return SMCTUNE_SOURCE_DATA_DIR;
+  return SMCTUNE_INSTALL_DATA_DIR;
+}
+
+RobotParams resolve_robot_params(const std::string& name_or_path) {
+  namespace fs = std::filesystem;
+  const bool is_path = name_or_path.find('/') != std::string::npos ||
+                       fs::path(name_or_path).extension() == ".json";
+  if (is_path) return load_robot_params(name_or_path);
+  const fs::path dir = fs::path(data_dir()) / "robots";
+  const fs::path file = dir / (name_or_path + ".json");
+  if (!fs::exists(file)) {
+    std::set<std::string> names;
+    if (fs::is_directory(dir))
+      for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().extension() == ".json") names.insert(e.path().stem().string());
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InputError("unknown parameter set \"" + name_or_path + "\" (shipped: " + list +
+                     "; or give a path to a .json file)");
+  }
+  return load_robot_params(file.string());
+}
+
+RobotModel::RobotModel(RobotParams params) : params_(std::move(params)) {
+  params_.validate(params_.name.empty() ? "robot parameters" : params_.name);
+  for (int i = 0; i < kDof; ++i) {
+    const LinkParams& L = params_.links[i];
+    sa_[i] = std::sin(L.alpha);
+    ca_[i] = std::cos(L.alpha);
+    // exact zeros for the right angles of the DH table, so the recursions skip nothing by round-off
+    if (std::abs(sa_[i]) < 1e-15) sa_[i] = 0;
+    if (std::abs(ca_[i]) < 1e-15) ca_[i] = 0;
+    p_star_[i] = Vec3(L.a, L.d * sa_[i], L.d * ca_[i]);
+    LinkInertia& li = link_[i];
+    li.mass = L.mass;
+    li.first_moment = L.mass * L.com;
+    li.inertia_origin = L.inertia + L.mass * (L.com.squaredNorm() * Mat3::Identity() -
+                                              L.com * L.com.transpose());
+  }
+  // the payload is a point mass rigidly attached to link 6
+  const Payload& pl = params_.payload;
+  LinkInertia& l6 = link_[kDof - 1];
+  l6.mass += pl.mass;
+  l6.first_moment += pl.mass * pl.com;
+  l6.inertia_origin +=
+      pl.mass * (pl.com.squaredNorm() * Mat3::Identity() - pl.com * pl.com.transpose());
+}
+
+}  // namespace smctune

@@ -1,0 +1,14 @@
+add_library(smctune_optim
+  src/space.cpp
+)
+add_library(smctune::optim ALIAS smctune_optim)
+set_target_properties(smctune_optim PROPERTIES EXPORT_NAME optim OUTPUT_NAME smctune_optim)
+target_include_directories(smctune_optim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(smctune_optim PUBLIC smctune::core)
+smctune_warnings(smctune_optim)
+
+install(TARGETS smctune_optim EXPORT smctuneTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -1,0 +1,39 @@
+#pragma once
+// Named, bounded tuning parameters and their map to the unit box the optimisers search.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace smctune {
+
+enum class Scale { linear, log };
+const char* to_string(Scale scale);
+Scale scale_from_string(const std::string& text, const std::string& source,
+                        const std::string& field);
+
+struct Parameter {
+  std::string name;
+  double lower = 0, upper = 1;  ///< physical bounds, lower < upper (and lower > 0 on a log scale)
+  Scale scale = Scale::linear;
+};
+
+/// An ordered set of parameters. The optimisers work in unit coordinates u in [0,1]^n: u = 0 at the
+/// lower bound, 1 at the upper, linear in x or in log x according to the scale.
+class ParameterSpace {
+ public:
+  ParameterSpace() = default;
+  explicit ParameterSpace(std::vector<Parameter> parameters, const std::string& source = "space");
+
+  int size() const { return static_cast<int>(params_.size()); }
+  const std::vector<Parameter>& parameters() const { return params_; }
+  int index_of(const std::string& name) const;  ///< -1 if absent
+
+  Eigen::VectorXd to_unit(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd from_unit(const Eigen::VectorXd& u) const;
+
+ private:
+  std::vector<Parameter> params_;
+};
+
+}  // namespace smctune

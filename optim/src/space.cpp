@@ -1,0 +1,63 @@
+#include "smctune/space.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "smctune/json_io.hpp"
+
+namespace smctune {
+
+const char* to_string(Scale scale) { return scale == Scale::log ? "log" : "linear"; }
+
+Scale scale_from_string(const std::string& text, const std::string& source,
+                        const std::string& field) {
+  if (text == "linear") return Scale::linear;
+  if (text == "log") return Scale::log;
+  fail(source, field, "must be \"linear\" or \"log\"", "\"" + text + "\"");
+}
+
+ParameterSpace::ParameterSpace(std::vector<Parameter> parameters, const std::string& source)
+    : params_(std::move(parameters)) {
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    const Parameter& p = params_[i];
+    const std::string f = "parameters[" + std::to_string(i) + "]";
+    if (p.name.empty()) fail(source, f + ".name", "must not be empty", "\"\"");
+    if (!seen.insert(p.name).second) fail(source, f + ".name", "is repeated", "\"" + p.name + "\"");
+    if (!std::isfinite(p.lower)) fail(source, f + ".lower", "must be finite", p.lower);
+    if (!std::isfinite(p.upper)) fail(source, f + ".upper", "must be finite", p.upper);
+    if (!(p.lower < p.upper))
+      fail(source, f + ".lower", "must be below upper (" + std::to_string(p.upper) + ")", p.lower);
+    if (p.scale == Scale::log && !(p.lower > 0))
+      fail(source, f + ".lower", "must be > 0 on a log scale", p.lower);
+  }
+}
+
+int ParameterSpace::index_of(const std::string& name) const {
+  for (std::size_t i = 0; i < params_.size(); ++i)
+    if (params_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+Eigen::VectorXd ParameterSpace::to_unit(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd u(size());
+  for (int i = 0; i < size(); ++i) {
+    const Parameter& p = params_[i];
+    u[i] = p.scale == Scale::log
+               ? std::log(x[i] / p.lower) / std::log(p.upper / p.lower)
+               : (x[i] - p.lower) / (p.upper - p.lower);
+  }
+  return u;
+}
+
+Eigen::VectorXd ParameterSpace::from_unit(const Eigen::VectorXd& u) const {
+  Eigen::VectorXd x(size());
+  for (int i = 0; i < size(); ++i) {
+    const Parameter& p = params_[i];
+    x[i] = p.scale == Scale::log ? p.lower * std::pow(p.upper / p.lower, u[i])
+                                 : p.lower + u[i] * (p.upper - p.lower);
+  }
+  return x;
+}
+
+}  // namespace smctune
