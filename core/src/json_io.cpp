@@ -37,7 +37,7 @@ json read_json_file(const std::string& path) {
   if (!in) throw InputError(path + ": cannot open file");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax errors, and numbers beyond double (1e999)
     throw InputError(path + ": invalid JSON: " + e.what());
   }
 }

@@ -41,7 +41,7 @@ const char* to_string(IkStatus status);
 struct IkOptions {
   /// |sin q5| below this is a wrist singularity; |sin q3| below it an elbow singularity. Solutions
   /// there are still returned (q6 taken from `q6_hint` at the wrist) but flagged.
-  double singular_tol = 1e-9;
+  double singular_tol = 1e-6;
   /// Slack for acos arguments slightly outside [-1, 1] by round-off before the pose is unreachable.
   double acos_slack = 1e-10;
   double q6_hint = 0.0;  ///< value of q6 at a wrist singularity, where q6 is free

@@ -1,0 +1,179 @@
+// The parameter-file loader: the shipped sets load, and every rejection names file, field and value.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <cmath>
+#include <regex>
+
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/json_io.hpp"
+#include "smctune/model.hpp"
+
+using namespace smctune;
+using nlohmann::json;
+
+namespace {
+
+json paper_doc() { return read_json_file(data_dir() + "/robots/paper.json"); }
+
+/// Writes `doc` to a temporary file, loads it, and returns the error message ("" if it loaded).
+std::string load_error(const json& doc, const std::string& text = "") {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("smctune_loader_" + std::to_string(::getpid()) +
+                                                 ".json"))
+          .string();
+  {
+    std::ofstream out(path);
+    out << (text.empty() ? doc.dump(1) : text);
+  }
+  std::string msg;
+  try {
+    load_robot_params(path);
+  } catch (const InputError& e) {
+    msg = e.what();
+    EXPECT_NE(msg.find(path), std::string::npos) << "message names the file: " << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << "message is one line: " << msg;
+  }
+  std::filesystem::remove(path);
+  return msg;
+}
+
+void expect_rejected(const json& doc, const std::string& field, const std::string& value) {
+  const std::string msg = load_error(doc);
+  ASSERT_FALSE(msg.empty()) << "accepted a bad file; expected an error on " << field;
+  EXPECT_NE(msg.find(field), std::string::npos) << msg;
+  EXPECT_NE(msg.find(value), std::string::npos) << msg;
+}
+
+}  // namespace
+
+TEST(Loader, ShippedParameterSetsLoadAndDifferOnlyInLinkThreeCom) {
+  const RobotParams paper = resolve_robot_params("paper");
+  const RobotParams official = resolve_robot_params("ur-official");
+  EXPECT_EQ(paper.name, "paper");
+  EXPECT_EQ(official.name, "ur-official");
+  EXPECT_FALSE(paper.provenance.empty());
+  for (int i = 0; i < kDof; ++i) {
+    EXPECT_EQ(paper.links[i].mass, official.links[i].mass);
+    if (i != 2) {
+      EXPECT_EQ(paper.links[i].com, official.links[i].com);
+    }
+  }
+  EXPECT_DOUBLE_EQ(paper.links[2].com.x(), 0.11993);
+  EXPECT_DOUBLE_EQ(official.links[2].com.x(), 0.15);
+}
+
+TEST(Loader, SavedParametersLoadBackIdentically) {
+  const RobotParams p = resolve_robot_params("paper");
+  const RobotParams q = robot_params_from_json(to_json(p), "round trip");
+  EXPECT_EQ(to_json(p), to_json(q));
+}
+
+TEST(Loader, UnknownParameterSetNameListsTheShippedOnes) {
+  try {
+    resolve_robot_params("ur55");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ur55"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("ur-official"), std::string::npos);
+  }
+}
+
+TEST(Loader, RejectsWrongArraySize) {
+  json d = paper_doc();
+  d["dh"]["d"].erase(5);
+  expect_rejected(d, "dh.d", "an array of 5");
+  d = paper_doc();
+  d["links"][3]["com"].push_back(0.0);
+  expect_rejected(d, "links[3].com", "an array of 4");
+  d = paper_doc();
+  d["links"].erase(0);
+  expect_rejected(d, "links", "an array of 5");
+}
+
+TEST(Loader, RejectsNonFiniteAndNonNumericValues) {
+  const std::string text = paper_doc().dump(1);
+  const std::string bad = std::regex_replace(text, std::regex("\"mass\": 8.393"), "\"mass\": 1e999");
+  ASSERT_NE(bad, text);
+  // JSON has no NaN or infinity; a number beyond double range is rejected by the parser
+  const std::string msg = load_error(json(), bad);
+  EXPECT_NE(msg.find("1e999"), std::string::npos) << msg;
+  // parameters built in code are validated too
+  RobotParams p = resolve_robot_params("paper");
+  p.links[3].com.y() = std::nan("");
+  try {
+    p.validate("code");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("links[3].com"), std::string::npos) << e.what();
+  }
+  json d = paper_doc();
+  d["limits"]["torque"][2] = "150";
+  expect_rejected(d, "limits.torque[2]", "\"150\"");
+}
+
+TEST(Loader, RejectsNonPositiveMass) {
+  json d = paper_doc();
+  d["links"][4]["mass"] = 0.0;
+  expect_rejected(d, "links[4].mass", "got 0");
+  d["links"][4]["mass"] = -1.2;
+  expect_rejected(d, "links[4].mass", "-1.2");
+}
+
+TEST(Loader, RejectsInertiaThatIsNotSymmetric) {
+  json d = paper_doc();
+  d["links"][2]["inertia"][0][1] = 0.001;
+  expect_rejected(d, "links[2].inertia", "symmetric");
+}
+
+TEST(Loader, RejectsInertiaThatIsNotPositiveDefinite) {
+  json d = paper_doc();
+  d["links"][0]["inertia"][1][1] = -0.01;
+  expect_rejected(d, "links[0].inertia", "positive definite");
+}
+
+TEST(Loader, RejectsInertiaThatBreaksTheTriangleInequality) {
+  json d = paper_doc();
+  d["links"][5]["inertia"] = json::parse("[[1e-5, 0, 0], [0, 1e-5, 0], [0, 0, 1e-3]]");
+  expect_rejected(d, "links[5].inertia", "triangle inequality");
+}
+
+TEST(Loader, RejectsUnknownKeysAtEveryLevel) {
+  json d = paper_doc();
+  d["gravty"] = {0, 0, -9.81};
+  expect_rejected(d, "gravty", "unknown key");
+  d = paper_doc();
+  d["links"][1]["masss"] = 1.0;
+  expect_rejected(d, "links[1].masss", "unknown key");
+  d = paper_doc();
+  d["limits"]["effort"] = 1.0;
+  expect_rejected(d, "limits.effort", "unknown key");
+}
+
+TEST(Loader, RejectsMissingFieldsAndBadLimits) {
+  json d = paper_doc();
+  d["dh"].erase("alpha");
+  expect_rejected(d, "dh.alpha", "required");
+  d = paper_doc();
+  d["limits"]["velocity"][0] = 0.0;
+  expect_rejected(d, "limits.velocity[0]", "> 0");
+  d = paper_doc();
+  d["limits"]["position_min"][3] = 4.0;
+  expect_rejected(d, "limits.position_min[3]", "below");
+  d = paper_doc();
+  d["armature"][1] = -0.1;
+  expect_rejected(d, "armature[1]", "-0.1");
+  d = paper_doc();
+  d["payload"]["mass"] = -2.0;
+  expect_rejected(d, "payload.mass", "-2");
+}
+
+TEST(Loader, RejectsSyntaxErrorsAndMissingFiles) {
+  const std::string msg = load_error(json(), "{ \"name\": \"paper\", ");
+  EXPECT_NE(msg.find("invalid JSON"), std::string::npos) << msg;
+  EXPECT_THROW(load_robot_params("/nonexistent/robot.json"), InputError);
+}
