@@ -1,0 +1,20 @@
+# ctest driver for CLI checks: runs CMD (arguments separated by |), and checks the exit code (RC), that stdout
+# matches OUT and stderr matches ERR (regexes, optional), and that an error is exactly one line.
+string(REPLACE "|" ";" CMD "${CMD}")  # arguments arrive |-separated
+execute_process(COMMAND ${CMD} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc STREQUAL RC)
+  message(FATAL_ERROR "exit code ${rc}, expected ${RC}\nstdout: ${out}\nstderr: ${err}")
+endif()
+if(DEFINED OUT AND NOT out MATCHES "${OUT}")
+  message(FATAL_ERROR "stdout does not match '${OUT}':\n${out}")
+endif()
+if(DEFINED ERR)
+  if(NOT err MATCHES "${ERR}")
+    message(FATAL_ERROR "stderr does not match '${ERR}':\n${err}")
+  endif()
+  string(REGEX MATCHALL "\n" newlines "${err}")
+  list(LENGTH newlines n)
+  if(NOT n EQUAL 1)
+    message(FATAL_ERROR "error message is not one line:\n${err}")
+  endif()
+endif()
