@@ -1,1 +1,9 @@
+# Benchmarks: smctune's kinematics and dynamics next to Orocos KDL (the chain is built by
+# tests/kdl_chain.hpp, shared with the KDL cross-check test).
+find_package(benchmark REQUIRED)
+find_package(orocos_kdl REQUIRED)
 
+add_executable(bench_dynamics bench_dynamics.cpp)
+target_include_directories(bench_dynamics PRIVATE ${PROJECT_SOURCE_DIR}/tests ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(bench_dynamics PRIVATE smctune::core benchmark::benchmark ${orocos_kdl_LIBRARIES})
+smctune_warnings(bench_dynamics)

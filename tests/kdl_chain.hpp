@@ -14,7 +14,7 @@
 //    (CoM and inertia about the CoM, frame-i axes), so no conversion is needed.
 //  * The joint's scalar inertia (Joint(type, scale, offset, inertia)) is smctune's armature. KDL
 //    1.5.1 adds it in ChainIdSolver_RNE, ChainDynParam::JntToMass and hence ChainFdSolver_RNE;
-//    test_kdl asserts that on a probe chain (KdlConventions.JointInertiaIsIncluded).
+//    test_kdl asserts that on a probe chain (test kdl.JointInertiaIsIncluded).
 //  * The payload is a point mass in frame 6: it gets its own fixed segment (Joint::None) with an
 //    identity f_tip, so KDL composes it with link 6 itself rather than us merging it by hand.
 //  * All solvers keep a reference to the chain: KdlArm owns the chain and its solvers together

@@ -9,12 +9,13 @@
 // Joint inertia (armature): KDL 1.5.1 includes Joint::getInertia() in ChainIdSolver_RNE,
 // ChainDynParam::JntToMass and therefore ChainFdSolver_RNE (JntToCoriolis/JntToGravity run the RNE
 // with qdd = 0, where it contributes nothing). So no compensation is applied on the KDL side; the
-// test KdlConventions.JointInertiaIsIncluded pins that assumption down on a probe chain so that a
+// test kdl.JointInertiaIsIncluded pins that assumption down on a probe chain so that a
 // KDL version that behaves differently fails there, with a clear message, instead of here.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <random>
 #include <sstream>
 #include <string>
@@ -46,9 +47,9 @@ std::string fmt(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   return os.str();
 }
 
-// ---- KDL conventions that kdl_chain.hpp and this test rely on ------------------------------
+// ---- KDL conventions that kdl_chain.hpp and this test rely on (suite "kdl": ctest -R kdl) ------------------------------
 
-TEST(KdlConventions, JointInertiaIsIncluded) {
+TEST(kdl, JointInertiaIsIncluded) {
   // One RotZ joint with joint inertia 1 carrying a body with Izz = 1 on the axis: the joint-space
   // inertia is 2 if KDL adds the joint inertia, 1 if it ignores it.
   KDL::Chain c;
@@ -74,7 +75,7 @@ TEST(KdlConventions, JointInertiaIsIncluded) {
   EXPECT_DOUBLE_EQ(qdd(0), 1.0) << "ChainFdSolver_RNE ignores the joint inertia";
 }
 
-TEST(KdlConventions, SegmentInertiaIsInTipFrameAboutCom) {
+TEST(kdl, SegmentInertiaIsInTipFrameAboutCom) {
   // A RotZ joint followed by f_tip = (Rx(0.7), (0.3, 0.1, 0.2)); the body's CoM c and inertia Ic
   // are given in the tip frame. If KDL reads them in the tip frame about the CoM, then with
   // R = Rx(0.7), p = f_tip.p: H = m |(p + R c)_xy|^2 + (R Ic R^T)_zz.
@@ -96,7 +97,7 @@ TEST(KdlConventions, SegmentInertiaIsInTipFrameAboutCom) {
   EXPECT_NEAR(H(0, 0), expected, 1e-14);
 }
 
-TEST(KdlConventions, DhFrameIsStandard) {
+TEST(kdl, DhFrameIsStandard) {
   // Frame::DH(a, alpha, d, theta) = Rz(theta) Tz(d) Tx(a) Rx(alpha)
   const double a = 0.3, alpha = 0.5, d = 0.2, theta = -1.1;
   const Pose T = kdl::from_kdl(KDL::Frame::DH(a, alpha, d, theta));
@@ -112,6 +113,8 @@ struct Case {
   const char* set;  // shipped parameter set
   bool loaded;      // payload 2 kg at (0.01, -0.02, 0.05) and armature 0.1 on every joint
 };
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.label; }  // names in ctest output
 
 RobotParams case_params(const Case& c) {
   RobotParams p = resolve_robot_params(c.set);
@@ -272,12 +275,13 @@ TEST_P(KdlCrossCheck, AgreesWithKdl) {
   }
 }
 
+// test names: kdl/KdlCrossCheck.AgreesWithKdl/<set> (ctest -R kdl)
 INSTANTIATE_TEST_SUITE_P(
-    ParameterSets, KdlCrossCheck,
+    kdl, KdlCrossCheck,
     ::testing::Values(Case{"paper", "paper", false}, Case{"ur_official", "ur-official", false},
                       Case{"paper_loaded", "paper", true},
                       Case{"ur_official_loaded", "ur-official", true}),
-    [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.label); });
+    [](const ::testing::TestParamInfo<Case>& param) { return std::string(param.param.label); });
 
 }  // namespace
 }  // namespace smctune
