@@ -132,6 +132,15 @@ std::string JsonReader::get_string(const char* key, const std::string& fallback)
   return has(key) ? get_string(key) : fallback;
 }
 
+Vec6 JsonReader::get_joint_values(const char* key, const Vec6& fallback) const {
+  if (!has(key)) return fallback;
+  const json& v = required(key);
+  if (v.is_number()) return Vec6::Constant(number_at(v, field(key)));
+  if (!v.is_array() || v.size() != static_cast<std::size_t>(kDof))
+    fail(source_, field(key), "must be a number or an array of 6 numbers", shown(v));
+  return get_vec<kDof>(key);
+}
+
 Mat3 JsonReader::get_mat3(const char* key) const {
   const json& rows = array(key, 3);
   Mat3 m;

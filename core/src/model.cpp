@@ -176,24 +176,26 @@ std::string data_dir() {
   return SMCTUNE_INSTALL_DATA_DIR;
 }
 
-RobotParams resolve_robot_params(const std::string& name_or_path) {
+std::string resolve_data_file(const std::string& subdir, const std::string& name_or_path,
+                              const std::string& what) {
   namespace fs = std::filesystem;
-  const bool is_path = name_or_path.find('/') != std::string::npos ||
-                       fs::path(name_or_path).extension() == ".json";
-  if (is_path) return load_robot_params(name_or_path);
-  const fs::path dir = fs::path(data_dir()) / "robots";
+  if (name_or_path.find('/') != std::string::npos || fs::path(name_or_path).extension() == ".json")
+    return name_or_path;
+  const fs::path dir = fs::path(data_dir()) / subdir;
   const fs::path file = dir / (name_or_path + ".json");
-  if (!fs::exists(file)) {
-    std::set<std::string> names;
-    if (fs::is_directory(dir))
-      for (const auto& e : fs::directory_iterator(dir))
-        if (e.path().extension() == ".json") names.insert(e.path().stem().string());
-    std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-    throw InputError("unknown parameter set \"" + name_or_path + "\" (shipped: " + list +
-                     "; or give a path to a .json file)");
-  }
-  return load_robot_params(file.string());
+  if (fs::exists(file)) return file.string();
+  std::set<std::string> names;
+  if (fs::is_directory(dir))
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".json") names.insert(e.path().stem().string());
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw InputError("unknown " + what + " \"" + name_or_path + "\" (shipped: " + list +
+                   "; or give a path to a .json file)");
+}
+
+RobotParams resolve_robot_params(const std::string& name_or_path) {
+  return load_robot_params(resolve_data_file("robots", name_or_path, "parameter set"));
 }
 
 RobotModel::RobotModel(RobotParams params) : params_(std::move(params)) {

@@ -43,6 +43,8 @@ class JsonReader {
     for (int i = 0; i < N; ++i) v[i] = number_at(a[i], field(key) + "[" + std::to_string(i) + "]");
     return v;
   }
+  /// A per-joint value: one number (the same for every joint) or an array of 6.
+  Vec6 get_joint_values(const char* key, const Vec6& fallback) const;
   /// A 3x3 matrix as three rows of three numbers.
   Mat3 get_mat3(const char* key) const;
 

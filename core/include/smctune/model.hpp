@@ -85,7 +85,12 @@ class RobotModel {
   std::array<LinkInertia, kDof> link_;
 };
 
-/// Directory holding the shipped data files (source tree if present, else the install prefix).
+/// Directory holding the shipped data files: $SMCTUNE_DATA_DIR if set, else the source tree's data/
+/// if present, else the install prefix's share/smctune.
 std::string data_dir();
+/// A file argument that is either a path (contains '/' or ends in .json) or the name of a shipped
+/// file data_dir()/subdir/<name>.json; an unknown name is an InputError listing the shipped ones.
+std::string resolve_data_file(const std::string& subdir, const std::string& name_or_path,
+                              const std::string& what);
 
 }  // namespace smctune

@@ -1,0 +1,48 @@
+#pragma once
+// The plant M(q) qdd + C(q,dq) dq + G(q) = tau + tau_d, advanced by SUNDIALS ARKStep between control
+// samples with the input held (zero-order hold). The integrator is reset at every sample: a held
+// input jumps there, and continuing across the jump is wrong (docs/SIMULATION.md).
+#include <memory>
+#include <string>
+
+#include "smctune/dynamics.hpp"
+
+namespace smctune {
+
+enum class IntegratorMethod {
+  rk4,       ///< ARKStep explicit, classical RK4 Butcher table, fixed steps (default)
+  adaptive,  ///< ARKStep explicit Dormand-Prince 5(4), error-controlled, rtol/atol
+};
+const char* to_string(IntegratorMethod method);
+
+struct IntegratorOptions {
+  IntegratorMethod method = IntegratorMethod::rk4;
+  int substeps = 1;     ///< rk4: fixed steps per control period, >= 1
+  double rtol = 1e-10;  ///< adaptive: relative tolerance, > 0
+  double atol = 1e-12;  ///< adaptive: absolute tolerance, > 0
+  void validate(const std::string& source) const;
+};
+
+/// Owns the SUNDIALS context, state vector and integrator memory of one plant; one per thread.
+class PlantIntegrator {
+ public:
+  PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options);
+  ~PlantIntegrator();
+  PlantIntegrator(const PlantIntegrator&) = delete;
+  PlantIntegrator& operator=(const PlantIntegrator&) = delete;
+
+  /// Advances (q, dq) from t0 to t1 under the total joint torque `tau` (control + disturbance),
+  /// held constant. Returns false on a solver failure or a non-finite state; `error()` says why.
+  bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq);
+  const std::string& error() const { return error_; }
+  long rhs_evaluations() const { return rhs_evals_; }
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+  std::string error_;
+  long rhs_evals_ = 0;
+};
+
+}  // namespace smctune

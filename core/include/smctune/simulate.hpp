@@ -1,0 +1,103 @@
+#pragma once
+// One closed-loop run: plant + controller (zero-order hold at the control period) + reference +
+// disturbance -> Trace -> Metrics. An experiment file fixes everything but the gains.
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "smctune/control.hpp"
+#include "smctune/metrics.hpp"
+#include "smctune/plant.hpp"
+#include "smctune/trajectory.hpp"
+
+namespace smctune {
+
+/// A model of the arm derived from a shipped or file parameter set (the plant may differ from the
+/// controller's model: another set, a payload, armature, scaled masses).
+struct ModelSpec {
+  std::string params = "paper";     ///< name or file, as resolve_robot_params
+  double mass_scale = 1.0;          ///< multiplies every link mass and inertia, > 0
+  std::optional<Payload> payload;   ///< replaces the set's payload
+  std::optional<Vec6> armature;     ///< replaces the set's armature
+  RobotParams resolve(const std::string& source, const std::string& field) const;
+};
+
+enum class DisturbanceDistribution { uniform, normal };
+
+/// tau_d = amplitude * X per joint, X ~ U(0,1) (default) or N(0,1), drawn once per control period
+/// from a generator seeded with `seed`; the same sequence for every controller.
+struct DisturbanceSpec {
+  bool enabled = false;
+  double amplitude = 0.5;  ///< [N m], >= 0
+  DisturbanceDistribution distribution = DisturbanceDistribution::uniform;
+  std::uint64_t seed = 1;
+  /// The paper subtracts tau_d inside the control laws; by default the controller does not know it.
+  bool known_to_controller = false;
+};
+
+struct SimOptions {
+  IntegratorOptions integrator;
+  double speed_bound = 50.0;  ///< [rad/s] a joint speed above this ends the run as diverged
+  MetricOptions metrics;
+};
+
+/// Everything about a run except the gains.
+struct Experiment {
+  std::string name;
+  std::string description;
+  ReferenceSpec reference;
+  ModelSpec plant;
+  ModelSpec controller_model;
+  DisturbanceSpec disturbance;
+  /// e(0) = q_d(0) - q(0): the plant starts at q_d(0) - initial_error, at rest [rad].
+  Vec6 initial_error = (Vec6() << 0.05, -0.05, 0.05, -0.05, 0.05, -0.05).finished();
+  SimOptions sim;
+};
+
+Experiment experiment_from_json(const nlohmann::json& doc, const std::string& source);
+Experiment load_experiment(const std::string& name_or_path);  ///< shipped name or file
+nlohmann::json to_json(const Experiment& experiment);
+
+enum class RunStatus { completed, diverged };
+const char* to_string(RunStatus status);
+
+struct SimResult {
+  RunStatus status = RunStatus::completed;
+  std::string reason;  ///< why the run diverged
+  double t_end = 0;    ///< last simulated time [s]
+  Metrics metrics;
+  long rhs_evaluations = 0;
+};
+
+/// Models and reference of an experiment, built once and reused for every gains candidate.
+struct PreparedExperiment {
+  Experiment experiment;
+  RobotModel plant;
+  RobotModel controller_model;
+  Reference reference;
+  explicit PreparedExperiment(Experiment e, const std::string& source);
+};
+
+/// Runs one closed loop. `trace` receives the samples (cleared first); the run allocates nothing
+/// per period once the trace has capacity.
+SimResult simulate(const PreparedExperiment& experiment, Controller& controller, Trace& trace);
+SimResult simulate(const PreparedExperiment& experiment, const Gains& gains, Trace& trace);
+
+/// The disturbance generator, exposed for tests: the k-th call returns the torque of period k.
+class Disturbance {
+ public:
+  explicit Disturbance(const DisturbanceSpec& spec);
+  Vec6 next();
+
+ private:
+  double uniform();  ///< portable U[0,1) from the 53 high bits of mt19937_64
+  DisturbanceSpec spec_;
+  std::mt19937_64 rng_;
+  double spare_normal_ = 0;
+  bool has_spare_ = false;
+};
+
+}  // namespace smctune

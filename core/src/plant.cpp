@@ -1,0 +1,132 @@
+#include "smctune/plant.hpp"
+
+#include <arkode/arkode_arkstep.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+
+#include <cmath>
+
+#include "smctune/json_io.hpp"
+
+namespace smctune {
+
+const char* to_string(IntegratorMethod method) {
+  return method == IntegratorMethod::adaptive ? "adaptive" : "rk4";
+}
+
+void IntegratorOptions::validate(const std::string& source) const {
+  if (substeps < 1) fail(source, "simulation.substeps", "must be >= 1", substeps);
+  if (!(rtol > 0) || !std::isfinite(rtol)) fail(source, "simulation.rtol", "must be > 0", rtol);
+  if (!(atol > 0) || !std::isfinite(atol)) fail(source, "simulation.atol", "must be > 0", atol);
+}
+
+struct PlantIntegrator::Impl {
+  const RobotModel& model;
+  IntegratorOptions options;
+  Workspace ws;
+  Vec6 tau = Vec6::Zero();
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  void* mem = nullptr;
+  std::string last_error;
+  long rhs_evals = 0;
+
+  Impl(const RobotModel& m, const IntegratorOptions& o) : model(m), options(o) {}
+
+  // x = (q, dq), dx = (dq, FD(q, dq, tau)). Exceptions never cross into SUNDIALS.
+  static int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<Impl*>(user);
+    const double* x = N_VGetArrayPointer_Serial(y);
+    double* dx = N_VGetArrayPointer_Serial(ydot);
+    const Eigen::Map<const Vec6> q(x), dq(x + kDof);
+    try {
+      const Vec6 qdd = forward_dynamics(self->model, self->ws, q, dq, self->tau);
+      ++self->rhs_evals;
+      if (!qdd.allFinite()) return 1;  // recoverable: the solver may retry a smaller step
+      Eigen::Map<Vec6> dq_out(dx), qdd_out(dx + kDof);
+      dq_out = dq;
+      qdd_out = qdd;
+      return 0;
+    } catch (...) {
+      return -1;
+    }
+  }
+
+  static void on_error(int, const char* module, const char* function, char* msg, void* user) {
+    static_cast<Impl*>(user)->last_error =
+        std::string(module ? module : "") + "." + (function ? function : "") + ": " + msg;
+  }
+};
+
+PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options)
+    : impl_(std::make_unique<Impl>(plant, options)) {
+  options.validate("integrator options");
+  Impl& s = *impl_;
+  if (SUNContext_Create(nullptr, &s.ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
+  s.y = N_VNew_Serial(2 * kDof, s.ctx);
+  N_VConst(0.0, s.y);
+  s.mem = ARKStepCreate(&Impl::rhs, nullptr, 0.0, s.y, s.ctx);
+  if (!s.y || !s.mem) throw std::runtime_error("ARKStepCreate failed");
+  ARKStepSetUserData(s.mem, &s);
+  ARKStepSetErrHandlerFn(s.mem, &Impl::on_error, &s);  // never print to stderr
+  if (options.method == IntegratorMethod::rk4) {
+    // Classical RK4 through ARKStep (ERKStep in SUNDIALS 6.4.1 mistakes this table for FSAL).
+    realtype c[4] = {0, 0.5, 0.5, 1};
+    realtype A[16] = {0, 0, 0, 0, 0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 1, 0};
+    realtype b[4] = {1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6};
+    ARKodeButcherTable B = ARKodeButcherTable_Create(4, 4, 0, c, A, b, nullptr);
+    const int flag = ARKStepSetTables(s.mem, 4, 0, nullptr, B);
+    ARKodeButcherTable_Free(B);
+    if (flag != ARK_SUCCESS) throw std::runtime_error("ARKStepSetTables failed");
+    ARKStepSetFixedStep(s.mem, 1.0);  // set per interval below
+  } else {
+    ARKStepSetTableNum(s.mem, ARKODE_DIRK_NONE, ARKODE_DORMAND_PRINCE_7_4_5);
+    ARKStepSStolerances(s.mem, options.rtol, options.atol);
+    ARKStepSetMaxNumSteps(s.mem, 20000);
+  }
+}
+
+PlantIntegrator::~PlantIntegrator() {
+  if (!impl_) return;
+  ARKStepFree(&impl_->mem);
+  N_VDestroy(impl_->y);
+  SUNContext_Free(&impl_->ctx);
+}
+
+bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
+  Impl& s = *impl_;
+  s.tau = tau;
+  double* x = N_VGetArrayPointer_Serial(s.y);
+  Eigen::Map<Vec6> q_state(x), dq_state(x + kDof);
+  q_state = q;
+  dq_state = dq;
+  // Restart at every sample (the input jumps), and stop exactly at t1: without a stop time the
+  // solver steps past the sample and interpolates back (SUNDIALS 6.4.1 keeps a reached stop time,
+  // so it is set again at every interval).
+  int flag = ARKStepReset(s.mem, t0, s.y);
+  if (flag == ARK_SUCCESS && s.options.method == IntegratorMethod::rk4)
+    flag = ARKStepSetFixedStep(s.mem, (t1 - t0) / s.options.substeps);
+  if (flag == ARK_SUCCESS) flag = ARKStepSetStopTime(s.mem, t1);
+  realtype tret = t0;
+  if (flag == ARK_SUCCESS) flag = ARKStepEvolve(s.mem, t1, s.y, &tret, ARK_NORMAL);
+  rhs_evals_ = s.rhs_evals;
+  if (flag != ARK_SUCCESS && flag != ARK_TSTOP_RETURN) {
+    error_ = "SUNDIALS ARKStep failed (flag " + std::to_string(flag) + ") at t = " +
+             std::to_string(tret) + (s.last_error.empty() ? "" : ": " + s.last_error);
+    return false;
+  }
+  if (std::abs(tret - t1) > 1e-12 * std::max(1.0, std::abs(t1))) {
+    error_ = "SUNDIALS ARKStep stopped at t = " + std::to_string(tret) + " before " +
+             std::to_string(t1);
+    return false;
+  }
+  q = q_state;
+  dq = dq_state;
+  if (!q.allFinite() || !dq.allFinite()) {
+    error_ = "non-finite plant state at t = " + std::to_string(t1);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace smctune

@@ -1,0 +1,259 @@
+#include "smctune/simulate.hpp"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/json_io.hpp"
+#include "smctune/kinematics.hpp"
+
+namespace smctune {
+
+using nlohmann::json;
+
+// ---- model variations -------------------------------------------------------------------------
+
+RobotParams ModelSpec::resolve(const std::string& source, const std::string& field) const {
+  if (!(mass_scale > 0) || !std::isfinite(mass_scale))
+    fail(source, field + ".mass_scale", "must be > 0", mass_scale);
+  RobotParams p = resolve_robot_params(params);
+  for (LinkParams& L : p.links) {
+    L.mass *= mass_scale;
+    L.inertia *= mass_scale;
+  }
+  if (payload) p.payload = *payload;
+  if (armature) p.armature = *armature;
+  p.validate(source + " (" + field + ")");
+  return p;
+}
+
+namespace {
+
+ModelSpec model_spec_from_json(const JsonReader& r, ModelSpec base) {
+  r.allow_keys({"params", "mass_scale", "payload", "armature"});
+  base.params = r.get_string("params", base.params);
+  base.mass_scale = r.get_number("mass_scale", base.mass_scale);
+  if (r.has("payload")) {
+    const JsonReader pl = r.object("payload");
+    pl.allow_keys({"mass", "com"});
+    base.payload = Payload{pl.get_number("mass"), pl.get_vec<3>("com")};
+  }
+  if (r.has("armature")) base.armature = r.get_joint_values("armature", Vec6::Zero());
+  return base;
+}
+
+json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+json to_json(const ModelSpec& m) {
+  json j = {{"params", m.params}, {"mass_scale", m.mass_scale}};
+  if (m.payload) j["payload"] = {{"mass", m.payload->mass}, {"com", vec_json(m.payload->com)}};
+  if (m.armature) j["armature"] = vec_json(*m.armature);
+  return j;
+}
+
+}  // namespace
+
+// ---- experiment files -------------------------------------------------------------------------
+
+Experiment experiment_from_json(const json& doc, const std::string& source) {
+  JsonReader r(doc, source);
+  r.allow_keys({"name", "description", "reference", "plant", "controller_model", "disturbance",
+                "initial_error", "simulation", "metrics"});
+  Experiment e;
+  e.name = r.get_string("name");
+  e.description = r.get_string("description", "");
+  if (r.has("reference"))
+    e.reference = reference_spec_from_json(r.node().at("reference"), source, "reference");
+  if (r.has("plant")) e.plant = model_spec_from_json(r.object("plant"), e.plant);
+  if (r.has("controller_model"))
+    e.controller_model = model_spec_from_json(r.object("controller_model"), e.controller_model);
+  if (r.has("disturbance")) {
+    const JsonReader d = r.object("disturbance");
+    d.allow_keys({"enabled", "amplitude", "distribution", "seed", "known_to_controller"});
+    DisturbanceSpec& s = e.disturbance;
+    s.enabled = d.get_bool("enabled", s.enabled);
+    s.amplitude = d.get_number("amplitude", s.amplitude);
+    if (s.amplitude < 0) fail(source, "disturbance.amplitude", "must be >= 0", s.amplitude);
+    const std::string dist = d.get_string("distribution", "uniform");
+    if (dist == "uniform") s.distribution = DisturbanceDistribution::uniform;
+    else if (dist == "normal") s.distribution = DisturbanceDistribution::normal;
+    else fail(source, "disturbance.distribution", "must be \"uniform\" or \"normal\"",
+              "\"" + dist + "\"");
+    const long long seed = d.get_integer("seed", static_cast<long long>(s.seed));
+    if (seed < 0) fail(source, "disturbance.seed", "must be >= 0", static_cast<double>(seed));
+    s.seed = static_cast<std::uint64_t>(seed);
+    s.known_to_controller = d.get_bool("known_to_controller", s.known_to_controller);
+  }
+  e.initial_error = r.get_joint_values("initial_error", e.initial_error);
+  if (r.has("simulation")) {
+    const JsonReader s = r.object("simulation");
+    s.allow_keys({"integrator", "substeps", "rtol", "atol", "speed_bound"});
+    IntegratorOptions& o = e.sim.integrator;
+    const std::string method = s.get_string("integrator", to_string(o.method));
+    if (method == "rk4") o.method = IntegratorMethod::rk4;
+    else if (method == "adaptive") o.method = IntegratorMethod::adaptive;
+    else fail(source, "simulation.integrator", "must be \"rk4\" or \"adaptive\"",
+              "\"" + method + "\"");
+    o.substeps = static_cast<int>(s.get_integer("substeps", o.substeps));
+    o.rtol = s.get_number("rtol", o.rtol);
+    o.atol = s.get_number("atol", o.atol);
+    o.validate(source);
+    e.sim.speed_bound = s.get_number("speed_bound", e.sim.speed_bound);
+    if (!(e.sim.speed_bound > 0))
+      fail(source, "simulation.speed_bound", "must be > 0", e.sim.speed_bound);
+  }
+  if (r.has("metrics")) {
+    const JsonReader m = r.object("metrics");
+    m.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz"});
+    MetricOptions& o = e.sim.metrics;
+    o.tool_band = m.get_number("tool_band", o.tool_band);
+    o.joint_band = m.get_number("joint_band", o.joint_band);
+    o.chatter_cutoff_hz = m.get_number("chatter_cutoff_hz", o.chatter_cutoff_hz);
+    if (!(o.tool_band > 0)) fail(source, "metrics.tool_band", "must be > 0", o.tool_band);
+    if (!(o.joint_band > 0)) fail(source, "metrics.joint_band", "must be > 0", o.joint_band);
+    if (!(o.chatter_cutoff_hz > 0))
+      fail(source, "metrics.chatter_cutoff_hz", "must be > 0", o.chatter_cutoff_hz);
+  }
+  return e;
+}
+
+Experiment load_experiment(const std::string& name_or_path) {
+  const std::string path = resolve_data_file("experiments", name_or_path, "experiment");
+  return experiment_from_json(read_json_file(path), path);
+}
+
+json to_json(const Experiment& e) {
+  const DisturbanceSpec& d = e.disturbance;
+  const IntegratorOptions& o = e.sim.integrator;
+  return {{"name", e.name},
+          {"description", e.description},
+          {"reference", to_json(e.reference)},
+          {"plant", to_json(e.plant)},
+          {"controller_model", to_json(e.controller_model)},
+          {"disturbance",
+           {{"enabled", d.enabled},
+            {"amplitude", d.amplitude},
+            {"distribution", d.distribution == DisturbanceDistribution::normal ? "normal" : "uniform"},
+            {"seed", d.seed},
+            {"known_to_controller", d.known_to_controller}}},
+          {"initial_error", vec_json(e.initial_error)},
+          {"simulation",
+           {{"integrator", to_string(o.method)},
+            {"substeps", o.substeps},
+            {"rtol", o.rtol},
+            {"atol", o.atol},
+            {"speed_bound", e.sim.speed_bound}}},
+          {"metrics",
+           {{"tool_band", e.sim.metrics.tool_band},
+            {"joint_band", e.sim.metrics.joint_band},
+            {"chatter_cutoff_hz", e.sim.metrics.chatter_cutoff_hz}}}};
+}
+
+PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source)
+    : experiment(std::move(e)),
+      plant(experiment.plant.resolve(source, "plant")),
+      controller_model(experiment.controller_model.resolve(source, "controller_model")),
+      reference(make_reference(controller_model, experiment.reference, source)) {}
+
+// ---- disturbance ------------------------------------------------------------------------------
+
+Disturbance::Disturbance(const DisturbanceSpec& spec) : spec_(spec), rng_(spec.seed) {}
+
+double Disturbance::uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
+
+Vec6 Disturbance::next() {
+  Vec6 d;
+  for (int i = 0; i < kDof; ++i) {
+    double x;
+    if (spec_.distribution == DisturbanceDistribution::uniform) {
+      x = uniform();
+    } else if (has_spare_) {
+      x = spare_normal_;
+      has_spare_ = false;
+    } else {  // Box-Muller on portable uniforms (std::normal_distribution is not portable)
+      const double u1 = 1.0 - uniform(), u2 = uniform();
+      const double r = std::sqrt(-2.0 * std::log(u1)), a = 2 * 3.14159265358979323846 * u2;
+      x = r * std::cos(a);
+      spare_normal_ = r * std::sin(a);
+      has_spare_ = true;
+    }
+    d[i] = spec_.amplitude * x;
+  }
+  return d;
+}
+
+// ---- the closed loop --------------------------------------------------------------------------
+
+const char* to_string(RunStatus status) {
+  return status == RunStatus::diverged ? "diverged" : "completed";
+}
+
+SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& tr) {
+  const Experiment& ex = px.experiment;
+  const Reference& ref = px.reference;
+  const std::size_t n = ref.size();
+  PlantIntegrator plant(px.plant, ex.sim.integrator);
+  Disturbance disturbance(ex.disturbance);
+  controller.reset();
+  tr.clear();
+  tr.dt = ref.dt;
+  tr.reserve(n);
+
+  SimResult res;
+  Vec6 q = ref.q[0] - ex.initial_error, dq = ref.dq[0];
+  ControlInput in;
+  ControlOutput out;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = ref.t[k];
+    const Vec6 tau_d = ex.disturbance.enabled ? disturbance.next() : Vec6::Zero();
+    in.t = t;
+    in.q = q;
+    in.dq = dq;
+    in.q_d = ref.q[k];
+    in.dq_d = ref.dq[k];
+    in.qdd_d = ref.qdd[k];
+    in.tau_d_known = ex.disturbance.known_to_controller ? tau_d : Vec6::Zero();
+    controller.compute(in, ref.dt, out);
+
+    tr.t.push_back(t);
+    tr.q.push_back(q);
+    tr.dq.push_back(dq);
+    tr.q_d.push_back(ref.q[k]);
+    tr.dq_d.push_back(ref.dq[k]);
+    tr.tau.push_back(out.tau);
+    tr.tau_cmd.push_back(out.tau_cmd);
+    tr.tau_d.push_back(tau_d);
+    tr.s.push_back(out.s);
+    tr.p.push_back(tool_pose(px.plant, q).translation());
+    tr.p_d.push_back(ref.p_d[k]);
+    res.t_end = t;
+    if (k + 1 == n) break;
+
+    if (!plant.advance(t, ref.t[k + 1], out.tau + tau_d, q, dq)) {
+      res.status = RunStatus::diverged;
+      res.reason = plant.error();
+      break;
+    }
+    Eigen::Index joint;
+    if (dq.cwiseAbs().maxCoeff(&joint) > ex.sim.speed_bound) {
+      res.status = RunStatus::diverged;
+      res.reason = "joint " + std::to_string(joint + 1) + " speed " +
+                   std::to_string(std::abs(dq[joint])) + " rad/s exceeds the bound " +
+                   std::to_string(ex.sim.speed_bound) + " rad/s at t = " +
+                   std::to_string(ref.t[k + 1]) + " s";
+      break;
+    }
+  }
+  res.rhs_evaluations = plant.rhs_evaluations();
+  res.metrics = compute_metrics(tr, px.controller_model.params().torque_limit, ex.sim.metrics);
+  return res;
+}
+
+SimResult simulate(const PreparedExperiment& px, const Gains& gains, Trace& trace) {
+  const auto controller = make_controller(px.controller_model, gains);
+  return simulate(px, *controller, trace);
+}
+
+}  // namespace smctune
