@@ -12,6 +12,11 @@ add_library(smctune_core
   src/model.cpp
   src/kinematics.cpp
   src/dynamics.cpp
+  src/trajectory.cpp
+  src/metrics.cpp
+  src/control.cpp
+  src/plant.cpp
+  src/simulate.cpp
 )
 add_library(smctune::core ALIAS smctune_core)
 set_target_properties(smctune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME smctune_core)
@@ -19,11 +24,18 @@ target_include_directories(smctune_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(smctune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(smctune_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial)
 target_compile_definitions(smctune_core PRIVATE
   SMCTUNE_SOURCE_DATA_DIR="${SMCTUNE_SOURCE_DATA_DIR}"
   SMCTUNE_INSTALL_DATA_DIR="${SMCTUNE_INSTALL_DATA_DIR}")
 smctune_warnings(smctune_core)
+# The UR kernels in dynamics.cpp carry the DH table's zeros and right angles as constants; these
+# flags let the compiler drop x*0 and x+0 (IEEE keeps them for signed zeros and infinities). For
+# finite inputs the results are bit-identical but for the sign of zeros; no reassociation is allowed.
+set_source_files_properties(src/dynamics.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-signed-zeros;-ffinite-math-only;-fno-trapping-math")
 add_dependencies(smctune_core smctune_git_commit)
 
 install(TARGETS smctune_core EXPORT smctuneTargets

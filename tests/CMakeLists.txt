@@ -19,3 +19,41 @@ smctune_test(test_model_loader test_model_loader.cpp)
 smctune_test(test_kdl test_kdl.cpp)
 target_include_directories(test_kdl PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(test_kdl PRIVATE ${orocos_kdl_LIBRARIES})
+
+# the installed package works for a separate project
+add_test(NAME install.DownstreamProjectFindsAndLinksThePackage
+         COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
+                 -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/downstream
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/downstream_work
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run.cmake)
+set_tests_properties(install.DownstreamProjectFindsAndLinksThePackage PROPERTIES TIMEOUT 300)
+
+# command-line behaviour: exit codes and one-line errors
+function(smctune_cli_test name rc)
+  cmake_parse_arguments(arg "" "OUT;ERR" "CMD" ${ARGN})
+  set(defs -DRC=${rc})
+  if(DEFINED arg_OUT)
+    list(APPEND defs "-DOUT=${arg_OUT}")
+  endif()
+  if(DEFINED arg_ERR)
+    list(APPEND defs "-DERR=${arg_ERR}")
+  endif()
+  string(REPLACE ";" "|" cmd "$<TARGET_FILE:smctune>;${arg_CMD}")
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} "-DCMD=${cmd}" ${defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_expect.cmake)
+endfunction()
+
+smctune_cli_test(HelpListsTheSubcommands 0 CMD --help OUT "model")
+smctune_cli_test(VersionNamesTheCommit 0 CMD --version OUT "smctune 0\\.1\\.0 \\(commit ")
+smctune_cli_test(ModelPrintsGravityAtTheDefaultConfiguration 0 CMD model OUT "\"gravity_torque\"")
+smctune_cli_test(ModelAddsCoriolisWithAVelocity 0
+  CMD model --params ur-official --q 0,0.1,0.2,0.3,0.4,0.5 --dq 1,1,1,1,1,1 OUT "\"coriolis_torque\"")
+smctune_cli_test(ModelRejectsAShortJointVector 2 CMD model --q 1,2 ERR "--q: expected 6")
+smctune_cli_test(ModelRejectsANonNumber 2 CMD model --q 1,2,x,4,5,6 ERR "error: .*--q")
+smctune_cli_test(ModelRejectsAnUnknownParameterSet 2 CMD model --params ur55 ERR "unknown parameter set \"ur55\"")
+smctune_cli_test(ModelRejectsAMissingParameterFile 2 CMD model --params /no/such.json ERR "/no/such.json: cannot open")
+smctune_cli_test(UnknownFlagIsAnError 2 CMD --bogus ERR "--bogus")
+smctune_test(test_metrics test_metrics.cpp)
+
+smctune_test(test_trajectory test_trajectory.cpp)
+smctune_test(test_trig test_trig.cpp)

@@ -2,19 +2,22 @@
 
 #include <cmath>
 
+#include "smctune/detail/trig.hpp"
+
 namespace smctune {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
 double wrap(double x) {
-  const double r = std::remainder(x, 2 * kPi);  // [-pi, pi]
-  return r <= -kPi ? r + 2 * kPi : r;
+  const double r = x - 2 * kPi * std::nearbyint(x / (2 * kPi));  // about [-pi, pi]
+  return r <= -kPi ? r + 2 * kPi : (r > kPi ? r - 2 * kPi : r);
 }
 
 /// A_i = Rz(q) Tz(d) Tx(a) Rx(alpha) (standard DH).
 Pose dh_transform(const RobotModel& model, int i, double q) {
-  const double c = std::cos(q), s = std::sin(q);
+  double c, s;
+  detail::fast_sincos(q, s, c);
   const double sa = model.sin_alpha(i), ca = model.cos_alpha(i);
   const LinkParams& L = model.params().links[i];
   Pose A;

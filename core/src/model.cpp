@@ -214,6 +214,10 @@ RobotModel::RobotModel(RobotParams params) : params_(std::move(params)) {
     li.inertia_origin = L.inertia + L.mass * (L.com.squaredNorm() * Mat3::Identity() -
                                               L.com * L.com.transpose());
   }
+  const std::array<double, kDof> ur_sa = {1, 0, 0, 1, -1, 0}, ur_ca = {0, 1, 1, 0, 0, 1};
+  ur_structure_ = sa_ == ur_sa && ca_ == ur_ca;
+  for (int i : {0, 3, 4, 5}) ur_structure_ = ur_structure_ && params_.links[i].a == 0;
+  for (int i : {1, 2}) ur_structure_ = ur_structure_ && params_.links[i].d == 0;
   // the payload is a point mass rigidly attached to link 6
   const Payload& pl = params_.payload;
   LinkInertia& l6 = link_[kDof - 1];

@@ -12,12 +12,6 @@ namespace smctune {
 /// Per-thread scratch for the recursions. Create one per thread and reuse it; it is not shared.
 struct Workspace {
   std::array<double, kDof> c{}, s{};  ///< cos and sin of q
-  std::array<Vec3, kDof> w, wd, vd;   ///< angular velocity, angular and linear acceleration, frame i
-  std::array<Vec3, kDof> f, n;        ///< joint force and moment on link i, frame i
-  // composite-rigid-body quantities, about the frame-i origin, frame i
-  std::array<double, kDof> cm{};
-  std::array<Vec3, kDof> ch;
-  std::array<Mat3, kDof> cI;
   Mat6 M;
   Vec6 bias;
   Eigen::LLT<Mat6> llt;

@@ -77,12 +77,16 @@ class RobotModel {
   const LinkInertia& link(int i) const { return link_[i]; }
   const Vec6& armature() const { return params_.armature; }
   const Vec3& gravity() const { return params_.gravity; }
+  /// The UR kinematic structure: alpha = (pi/2, 0, 0, pi/2, -pi/2, 0), a1 = a4 = a5 = a6 = 0,
+  /// d2 = d3 = 0. The dynamics then run kernels with these zeros and right angles folded in.
+  bool ur_structure() const { return ur_structure_; }
 
  private:
   RobotParams params_;
   std::array<double, kDof> sa_{}, ca_{};
   std::array<Vec3, kDof> p_star_;
   std::array<LinkInertia, kDof> link_;
+  bool ur_structure_ = false;
 };
 
 /// Directory holding the shipped data files: $SMCTUNE_DATA_DIR if set, else the source tree's data/

@@ -1,0 +1,107 @@
+#pragma once
+// Reference trajectories: a Cartesian path of the tool point (circle or square in the x-z plane at
+// fixed y, orientation held) -> closed-form IK with nearest-branch selection -> a critically damped
+// state-variable low-pass filter in joint space, which yields consistent q_d, dq_d, qdd_d.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "smctune/model.hpp"
+
+namespace smctune {
+
+enum class PathShape { circle, square };
+const char* to_string(PathShape shape);
+
+/// The path of the tool point (flange origin) and the held orientation. Defaults: PAPER-READING.md.
+struct PathSpec {
+  PathShape shape = PathShape::circle;
+  /// Centre of the circle/square [m], base frame. If `centre_from_start` is true (default) the centre
+  /// is FK(q_start).position + centre_offset, so the path starts at the initial tool point.
+  bool centre_from_start = true;
+  Vec3 centre_offset = Vec3(0.10, 0, 0);  ///< [m]
+  Vec3 centre = Vec3::Zero();             ///< [m], used when centre_from_start is false
+  double radius = 0.10;                   ///< circle radius [m], > 0
+  double side = 0.20;                     ///< square side [m], > 0
+  double period = 10.0;                   ///< time of one loop [s], > 0
+  /// Where on the path t = 0 lies, as the angle from the centre in the x-z plane [rad], measured
+  /// from +x towards +z. pi (default) is the point centre - (r, 0, 0), i.e. FK(q_start) with the
+  /// default offset. For the square the same angle picks the point of the boundary in that direction.
+  double start_angle = 3.14159265358979323846;
+  /// Direction of travel: +1 counter-clockwise seen from -y (x towards z), -1 the other way.
+  int direction = 1;
+  /// Orientation held along the path; if `orientation_from_start` (default) it is R(q_start).
+  bool orientation_from_start = true;
+  Mat3 orientation = Mat3::Identity();
+  /// "Non-uniform" paths: an offset U(0, noise_amplitude) [m] added to the radius (circle) or along
+  /// each edge's outward normal (square), drawn at knots every `noise_period` seconds from a
+  /// generator seeded by `noise_seed`, linearly interpolated in between. 0 = uniform path.
+  double noise_amplitude = 0.0;
+  double noise_period = 0.05;  ///< [s], > 0
+  std::uint64_t noise_seed = 1;
+};
+
+/// State-variable filter: transfer function (w / (s + w))^order, w = 2 pi cutoff_hz, per joint.
+struct FilterSpec {
+  double cutoff_hz = 3.0;  ///< > 0
+  int order = 3;           ///< 2..6; order >= 3 makes qdd_d continuous
+};
+
+/// What a reference needs. `validate` throws InputError naming `source` and the field.
+struct ReferenceSpec {
+  PathSpec path;
+  FilterSpec filter;
+  /// Joint configuration at t = 0; selects the IK branch [rad]. Default: the paper's initial angles
+  /// read as CoppeliaSim joint angles, (0, 11pi/18, 5pi/6, -pi/2, pi/2, 0) in DH (docs/MODEL.md).
+  Vec6 q_start = (Vec6() << 0, 11 * 3.14159265358979323846 / 18, 5 * 3.14159265358979323846 / 6,
+                  -3.14159265358979323846 / 2, 3.14159265358979323846 / 2, 0)
+                     .finished();
+  double duration = 10.0;       ///< [s], > 0
+  double dt = 1e-3;             ///< sample time (the control period) [s], > 0
+  /// A path is rejected if a singularity measure (kinematics.hpp) drops below these along it.
+  double min_shoulder_distance = 0.01;  ///< [m]
+  double min_sin_elbow = 0.02;
+  double min_sin_wrist = 0.02;
+  /// `prefix` is where the spec sits in the file, for field names ("reference.path.radius").
+  void validate(const std::string& source, const std::string& prefix = "reference") const;
+};
+
+/// Parses the "reference" object of an experiment file (keys as the fields above; unknown keys are
+/// errors). `base` supplies defaults for everything not given.
+ReferenceSpec reference_spec_from_json(const nlohmann::json& node, const std::string& source,
+                                       const std::string& prefix, ReferenceSpec base = {});
+nlohmann::json to_json(const ReferenceSpec& spec);
+
+/// Sampled reference, N = round(duration / dt) + 1 samples at t_k = k dt.
+struct Reference {
+  double dt = 1e-3;
+  std::vector<double> t;
+  std::vector<Vec3> p_path;        ///< the Cartesian path before IK and filtering
+  std::vector<Vec6> q_ik;          ///< IK of the path (nearest branch, unwrapped), unfiltered
+  std::vector<Vec6> q, dq, qdd;    ///< filtered joint reference
+  std::vector<Vec3> p_d;           ///< FK(q) of the filtered reference: the tool point tracked
+  Mat3 orientation = Mat3::Identity();
+  std::size_t size() const { return t.size(); }
+};
+
+/// Builds the reference. Throws InputError (naming `source`, the time and the joint) if the path
+/// leaves the workspace, comes closer to a singularity than the spec allows, or if the filtered
+/// reference breaks a joint position or velocity limit of `model`.
+Reference make_reference(const RobotModel& model, const ReferenceSpec& spec,
+                         const std::string& source);
+
+/// The joint-space filter of make_reference applied to one sampled signal: (w / (s + w))^order,
+/// w = 2 pi cutoff_hz, started at rest at y0 (all derivatives zero), input u[k] at t_k = k dt
+/// linearly interpolated between samples, integrated exactly. Returns y, y', y'' at every t_k.
+struct FilteredSignal {
+  std::vector<double> y, dy, ddy;
+};
+FilteredSignal filter_signal(const FilterSpec& filter, double dt, const std::vector<double>& u,
+                             double y0);
+
+/// The Cartesian path alone (position at time t), for tests and plots.
+Vec3 path_point(const PathSpec& path, const Vec3& centre, double t, double noise_offset);
+
+}  // namespace smctune

@@ -1,0 +1,484 @@
+#include "smctune/trajectory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/json_io.hpp"
+#include "smctune/kinematics.hpp"
+
+namespace smctune {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kMaxOrder = 6;
+/// Upper bound on samples (and noise knots) so a mistyped dt cannot exhaust memory or time.
+constexpr double kMaxSamples = 1e7;
+
+// Small dynamic matrices with a fixed upper size: no heap allocation.
+using SmallMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxOrder + 2, kMaxOrder + 2>;
+using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxOrder + 2, 1>;
+
+std::string num(double x, const char* fmt = "%.6g") {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, x);
+  return buf;
+}
+
+std::string vec3_str(const Vec3& p) {
+  return "[" + num(p.x(), "%.4g") + ", " + num(p.y(), "%.4g") + ", " + num(p.z(), "%.4g") + "]";
+}
+
+std::string vec_str(const Vec6& v) {
+  std::string s = "[";
+  for (int i = 0; i < kDof; ++i) s += (i ? ", " : "") + num(v[i]);
+  return s + "]";
+}
+
+std::string mat_str(const Mat3& m) {
+  std::string s = "[";
+  for (int r = 0; r < 3; ++r)
+    s += std::string(r ? ", " : "") + "[" + num(m(r, 0)) + ", " + num(m(r, 1)) + ", " +
+         num(m(r, 2)) + "]";
+  return s + "]";
+}
+
+/// Portable U(0, 1) from the top 53 bits (std::uniform_real_distribution is implementation-defined).
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+/// Offsets U(0, amplitude) at knots t_j = j * period, linearly interpolated. Knots are drawn lazily
+/// as time advances, so `at` must be called with non-decreasing t.
+class PathNoise {
+ public:
+  explicit PathNoise(const PathSpec& path)
+      : amplitude_(path.noise_amplitude), period_(path.noise_period), rng_(path.noise_seed) {
+    if (amplitude_ > 0) {
+      v0_ = amplitude_ * uniform01(rng_);
+      v1_ = amplitude_ * uniform01(rng_);
+    }
+  }
+  double at(double t) {
+    if (!(amplitude_ > 0)) return 0.0;  // no draws at all for a uniform path
+    while (static_cast<double>(j_ + 1) * period_ <= t) {
+      ++j_;
+      v0_ = v1_;
+      v1_ = amplitude_ * uniform01(rng_);
+    }
+    const double s = std::clamp(t / period_ - static_cast<double>(j_), 0.0, 1.0);
+    return v0_ + s * (v1_ - v0_);
+  }
+
+ private:
+  double amplitude_, period_;
+  std::mt19937_64 rng_;
+  long long j_ = 0;  // t lies in [j_ period, (j_ + 1) period)
+  double v0_ = 0, v1_ = 0;
+};
+
+/// exp(M) by scaling and squaring with a Taylor series (M is at most 8x8).
+SmallMat expm(const SmallMat& M) {
+  const double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
+  int squarings = 0;
+  if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
+  const SmallMat A = M * std::ldexp(1.0, -squarings);
+  SmallMat E = SmallMat::Identity(M.rows(), M.cols());
+  SmallMat term = E;
+  for (int k = 1; k <= 24; ++k) {  // ||A|| <= 0.5: 0.5^25 / 25! is far below round-off
+    term = (term * A) / static_cast<double>(k);
+    E += term;
+  }
+  for (int i = 0; i < squarings; ++i) E = (E * E).eval();
+  return E;
+}
+
+/// The filter (d/dt + w)^n y = w^n u in normalised derivative states x_j = y^(j) / w^j (which keeps
+/// the state matrix w * (integer companion matrix) well scaled for any order), discretised exactly
+/// for an input that is linear between samples:
+///   x_{k+1} = Phi x_k + g0 u_k + g1 (u_{k+1} - u_k).
+struct DiscreteFilter {
+  int n = 0;
+  double w = 0;
+  SmallMat Phi;
+  SmallVec g0, g1;
+
+  DiscreteFilter(const FilterSpec& spec, double dt) : n(spec.order), w(2 * kPi * spec.cutoff_hz) {
+    // Augmented system [x; v; s]: x' = A x + b v, v' = s / dt, s' = 0 with v(0) = u_k and
+    // s = u_{k+1} - u_k, so v is the linearly interpolated input; exp of it over dt gives all three.
+    SmallMat M = SmallMat::Zero(n + 2, n + 2);
+    for (int j = 0; j + 1 < n; ++j) M(j, j + 1) = w;
+    double binom = 1;  // C(n, j)
+    for (int j = 0; j < n; ++j) {
+      M(n - 1, j) = -w * binom;
+      binom = binom * (n - j) / (j + 1);
+    }
+    M(n - 1, n) = w;
+    M(n, n + 1) = 1 / dt;
+    const SmallMat E = expm(M * dt);
+    Phi = E.topLeftCorner(n, n);
+    g0 = E.block(0, n, n, 1);
+    g1 = E.block(0, n + 1, n, 1);
+    // DC gain 1 exactly: a constant input at the state y = u must stay there (Phi e0 + g0 = e0),
+    // so round-off in exp cannot make a held reference drift.
+    g0 = -Phi.col(0);
+    g0[0] += 1;
+  }
+
+  /// Runs C channels of `count` samples each from rest at y0 (column c of u, y, dy, ddy is channel
+  /// c; Eigen::Map over arrays of Vec6 or of double).
+  template <int C>
+  void run(const Eigen::Matrix<double, C, 1>* u, std::size_t count,
+           const Eigen::Matrix<double, C, 1>& y0, Eigen::Matrix<double, C, 1>* y,
+           Eigen::Matrix<double, C, 1>* dy, Eigen::Matrix<double, C, 1>* ddy) const {
+    switch (n) {  // fixed-size state for each order: several times faster than dynamic sizes
+      case 2: run_fixed<2, C>(u, count, y0, y, dy, ddy); break;
+      case 3: run_fixed<3, C>(u, count, y0, y, dy, ddy); break;
+      case 4: run_fixed<4, C>(u, count, y0, y, dy, ddy); break;
+      case 5: run_fixed<5, C>(u, count, y0, y, dy, ddy); break;
+      default: run_fixed<6, C>(u, count, y0, y, dy, ddy); break;
+    }
+  }
+
+ private:
+  template <int N, int C>
+  void run_fixed(const Eigen::Matrix<double, C, 1>* u, std::size_t count,
+                 const Eigen::Matrix<double, C, 1>& y0, Eigen::Matrix<double, C, 1>* y,
+                 Eigen::Matrix<double, C, 1>* dy, Eigen::Matrix<double, C, 1>* ddy) const {
+    const Eigen::Matrix<double, N, N> A = Phi;
+    const Eigen::Matrix<double, N, 1> b0 = g0, b1 = g1;
+    Eigen::Matrix<double, N, C> X = Eigen::Matrix<double, N, C>::Zero();  // row j: x_j per channel
+    X.row(0) = y0.transpose();
+    for (std::size_t k = 0; k < count; ++k) {
+      y[k] = X.row(0).transpose();
+      dy[k] = w * X.row(1).transpose();
+      // order 2: y'' from the differential equation, y'' = w^2 (u - y) - 2 w y'
+      if constexpr (N >= 3)
+        ddy[k] = w * w * X.row(2).transpose();
+      else
+        ddy[k] = w * w * (u[k] - X.row(0).transpose() - 2 * X.row(1).transpose());
+      if (k + 1 < count) X = A * X + b0 * u[k].transpose() + b1 * (u[k + 1] - u[k]).transpose();
+    }
+  }
+};
+
+std::size_t sample_count(double duration, double dt) {
+  return static_cast<std::size_t>(std::llround(duration / dt)) + 1;
+}
+
+void check_finite(const std::string& source, const std::string& field, double v) {
+  if (!std::isfinite(v)) fail(source, field, "must be finite", v);
+}
+
+void check_positive(const std::string& source, const std::string& field, double v) {
+  check_finite(source, field, v);
+  if (!(v > 0)) fail(source, field, "must be > 0", v);
+}
+
+json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+PathShape parse_shape(const JsonReader& r, const char* key, PathShape fallback) {
+  if (!r.has(key)) return fallback;
+  const std::string s = r.get_string(key);
+  for (PathShape shape : {PathShape::circle, PathShape::square})
+    if (s == to_string(shape)) return shape;
+  fail(r.source(), r.field(key), "unknown shape (valid: circle, square)", "\"" + s + "\"");
+}
+
+}  // namespace
+
+const char* to_string(PathShape shape) {
+  switch (shape) {
+    case PathShape::circle: return "circle";
+    case PathShape::square: return "square";
+  }
+  return "?";
+}
+
+void ReferenceSpec::validate(const std::string& source, const std::string& prefix) const {
+  const std::string pp = prefix.empty() ? "path" : prefix + ".path";
+  const std::string fp = prefix.empty() ? "filter" : prefix + ".filter";
+  const std::string sp = prefix.empty() ? "singularity" : prefix + ".singularity";
+  const auto top = [&](const char* f) { return prefix.empty() ? std::string(f) : prefix + "." + f; };
+
+  if (!path.centre_offset.allFinite())
+    fail(source, pp + ".centre_offset", "must be finite", vec3_str(path.centre_offset));
+  if (!path.centre.allFinite()) fail(source, pp + ".centre", "must be finite", vec3_str(path.centre));
+  check_positive(source, pp + ".radius", path.radius);
+  check_positive(source, pp + ".side", path.side);
+  check_positive(source, pp + ".period", path.period);
+  check_finite(source, pp + ".start_angle", path.start_angle);
+  if (path.direction != 1 && path.direction != -1)
+    fail(source, pp + ".direction", "must be 1 or -1", std::to_string(path.direction));
+  const Mat3& R = path.orientation;
+  if (!R.allFinite()) fail(source, pp + ".orientation", "must be finite", mat_str(R));
+  if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
+      std::abs(R.determinant() - 1) > 1e-9)
+    fail(source, pp + ".orientation", "must be a rotation matrix (orthonormal, det 1)", mat_str(R));
+  check_finite(source, pp + ".noise.amplitude", path.noise_amplitude);
+  if (path.noise_amplitude < 0)
+    fail(source, pp + ".noise.amplitude", "must be >= 0", path.noise_amplitude);
+  check_positive(source, pp + ".noise.period", path.noise_period);
+
+  check_positive(source, fp + ".cutoff_hz", filter.cutoff_hz);
+  if (filter.order < 2 || filter.order > kMaxOrder)
+    fail(source, fp + ".order", "must be an integer in 2..6", std::to_string(filter.order));
+
+  if (!q_start.allFinite()) fail(source, top("q_start"), "must be finite", vec_str(q_start));
+  check_positive(source, top("duration"), duration);
+  check_positive(source, top("dt"), dt);
+  if (dt > duration) fail(source, top("dt"), "must not exceed duration " + num(duration), dt);
+  if (duration / dt > kMaxSamples)
+    fail(source, top("dt"), "gives more than 1e7 samples over duration " + num(duration), dt);
+  if (path.noise_amplitude > 0 && duration / path.noise_period > kMaxSamples)
+    fail(source, pp + ".noise.period",
+         "gives more than 1e7 noise knots over duration " + num(duration), path.noise_period);
+
+  const std::pair<const char*, double> mins[] = {{".min_shoulder_distance", min_shoulder_distance},
+                                                 {".min_sin_elbow", min_sin_elbow},
+                                                 {".min_sin_wrist", min_sin_wrist}};
+  for (const auto& [name, v] : mins) {
+    check_finite(source, sp + name, v);
+    if (v < 0) fail(source, sp + name, "must be >= 0", v);
+  }
+}
+
+ReferenceSpec reference_spec_from_json(const json& node, const std::string& source,
+                                       const std::string& prefix, ReferenceSpec base) {
+  ReferenceSpec s = std::move(base);
+  const JsonReader r(node, source, prefix);
+  r.allow_keys({"path", "filter", "q_start", "duration", "dt", "singularity"});
+
+  if (r.has("path")) {
+    const JsonReader p = r.object("path");
+    p.allow_keys({"shape", "centre_from_start", "centre_offset", "centre", "radius", "side",
+                  "period", "start_angle", "direction", "orientation_from_start", "orientation",
+                  "noise"});
+    PathSpec& ps = s.path;
+    ps.shape = parse_shape(p, "shape", ps.shape);
+    ps.centre_from_start = p.get_bool("centre_from_start", ps.centre_from_start);
+    if (p.has("centre_offset")) ps.centre_offset = p.get_vec<3>("centre_offset");
+    if (p.has("centre")) ps.centre = p.get_vec<3>("centre");
+    ps.radius = p.get_number("radius", ps.radius);
+    ps.side = p.get_number("side", ps.side);
+    ps.period = p.get_number("period", ps.period);
+    ps.start_angle = p.get_number("start_angle", ps.start_angle);
+    if (p.has("direction")) {
+      const long long d = p.get_integer("direction");
+      if (d != 1 && d != -1) fail(source, p.field("direction"), "must be 1 or -1", std::to_string(d));
+      ps.direction = static_cast<int>(d);
+    }
+    ps.orientation_from_start = p.get_bool("orientation_from_start", ps.orientation_from_start);
+    if (p.has("orientation")) ps.orientation = p.get_mat3("orientation");
+    if (p.has("noise")) {
+      const JsonReader n = p.object("noise");
+      n.allow_keys({"amplitude", "period", "seed"});
+      ps.noise_amplitude = n.get_number("amplitude", ps.noise_amplitude);
+      ps.noise_period = n.get_number("period", ps.noise_period);
+      if (n.has("seed")) {
+        const json& v = n.node().at("seed");
+        if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
+          fail(source, n.field("seed"), "must be an integer in 0..2^64-1", v.dump());
+        ps.noise_seed = v.get<std::uint64_t>();
+      }
+    }
+  }
+  if (r.has("filter")) {
+    const JsonReader f = r.object("filter");
+    f.allow_keys({"cutoff_hz", "order"});
+    s.filter.cutoff_hz = f.get_number("cutoff_hz", s.filter.cutoff_hz);
+    if (f.has("order")) {
+      const long long o = f.get_integer("order");
+      if (o < 2 || o > kMaxOrder)
+        fail(source, f.field("order"), "must be an integer in 2..6", std::to_string(o));
+      s.filter.order = static_cast<int>(o);
+    }
+  }
+  if (r.has("q_start")) s.q_start = r.get_vec<kDof>("q_start");
+  s.duration = r.get_number("duration", s.duration);
+  s.dt = r.get_number("dt", s.dt);
+  if (r.has("singularity")) {
+    const JsonReader g = r.object("singularity");
+    g.allow_keys({"min_shoulder_distance", "min_sin_elbow", "min_sin_wrist"});
+    s.min_shoulder_distance = g.get_number("min_shoulder_distance", s.min_shoulder_distance);
+    s.min_sin_elbow = g.get_number("min_sin_elbow", s.min_sin_elbow);
+    s.min_sin_wrist = g.get_number("min_sin_wrist", s.min_sin_wrist);
+  }
+  s.validate(source, prefix);
+  return s;
+}
+
+json to_json(const ReferenceSpec& s) {
+  const PathSpec& p = s.path;
+  json orientation = json::array();
+  for (int r = 0; r < 3; ++r)
+    orientation.push_back({p.orientation(r, 0), p.orientation(r, 1), p.orientation(r, 2)});
+  json q = json::array();
+  for (int i = 0; i < kDof; ++i) q.push_back(s.q_start[i]);
+  return {
+      {"path",
+       {{"shape", to_string(p.shape)},
+        {"centre_from_start", p.centre_from_start},
+        {"centre_offset", vec_json(p.centre_offset)},
+        {"centre", vec_json(p.centre)},
+        {"radius", p.radius},
+        {"side", p.side},
+        {"period", p.period},
+        {"start_angle", p.start_angle},
+        {"direction", p.direction},
+        {"orientation_from_start", p.orientation_from_start},
+        {"orientation", orientation},
+        {"noise", {{"amplitude", p.noise_amplitude}, {"period", p.noise_period}, {"seed", p.noise_seed}}}}},
+      {"filter", {{"cutoff_hz", s.filter.cutoff_hz}, {"order", s.filter.order}}},
+      {"q_start", q},
+      {"duration", s.duration},
+      {"dt", s.dt},
+      {"singularity",
+       {{"min_shoulder_distance", s.min_shoulder_distance},
+        {"min_sin_elbow", s.min_sin_elbow},
+        {"min_sin_wrist", s.min_sin_wrist}}},
+  };
+}
+
+Vec3 path_point(const PathSpec& path, const Vec3& centre, double t, double noise_offset) {
+  const double phase = static_cast<double>(path.direction) * t / path.period;  // loops travelled
+  double dx = 0, dz = 0;
+  if (path.shape == PathShape::circle) {
+    const double th = path.start_angle + 2 * kPi * phase;
+    const double r = path.radius + noise_offset;
+    dx = r * std::cos(th);
+    dz = r * std::sin(th);
+  } else {
+    // Arc length s along the boundary, counter-clockwise (x towards z) from the corner (h, -h):
+    // right edge [0, a), top [a, 2a), left [2a, 3a), bottom [3a, 4a), a = side.
+    const double a = path.side, h = a / 2, perimeter = 4 * a;
+    const double c = std::cos(path.start_angle), sn = std::sin(path.start_angle);
+    const double m = std::max(std::abs(c), std::abs(sn));
+    const double u = h * c / m, v = h * sn / m;  // where the ray from the centre meets the boundary
+    double s0;
+    if (std::abs(c) >= std::abs(sn))
+      s0 = c > 0 ? v + h : 2 * a + (h - v);
+    else
+      s0 = sn > 0 ? a + (h - u) : 3 * a + (u + h);
+    double s = std::fmod(s0 + perimeter * phase, perimeter);
+    if (s < 0) s += perimeter;
+    if (s >= perimeter) s -= perimeter;
+    const int edge = std::min(3, static_cast<int>(s / a));
+    const double l = s - edge * a, o = noise_offset;  // o: along the edge's outward normal
+    switch (edge) {
+      case 0: dx = h + o; dz = -h + l; break;
+      case 1: dx = h - l; dz = h + o; break;
+      case 2: dx = -h - o; dz = h - l; break;
+      default: dx = -h + l; dz = -h - o; break;
+    }
+  }
+  return Vec3(centre.x() + dx, centre.y(), centre.z() + dz);
+}
+
+FilteredSignal filter_signal(const FilterSpec& filter, double dt, const std::vector<double>& u,
+                             double y0) {
+  if (filter.order < 2 || filter.order > kMaxOrder || !(filter.cutoff_hz > 0) || !(dt > 0))
+    throw InputError("filter_signal: order must be in 2..6, cutoff_hz and dt > 0");
+  const DiscreteFilter f(filter, dt);
+  using V1 = Eigen::Matrix<double, 1, 1>;
+  std::vector<V1> u1(u.size()), y(u.size()), dy(u.size()), ddy(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k) u1[k][0] = u[k];
+  f.run<1>(u1.data(), u.size(), V1(y0), y.data(), dy.data(), ddy.data());
+  FilteredSignal out;
+  out.y.resize(u.size());
+  out.dy.resize(u.size());
+  out.ddy.resize(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    out.y[k] = y[k][0];
+    out.dy[k] = dy[k][0];
+    out.ddy[k] = ddy[k][0];
+  }
+  return out;
+}
+
+Reference make_reference(const RobotModel& model, const ReferenceSpec& spec,
+                         const std::string& source) {
+  spec.validate(source);
+  const std::string where = source + ": reference: ";
+  const Pose T0 = tool_pose(model, spec.q_start);
+  const Vec3 centre = spec.path.centre_from_start ? Vec3(T0.translation() + spec.path.centre_offset)
+                                                  : spec.path.centre;
+  const std::size_t N = sample_count(spec.duration, spec.dt);
+
+  Reference ref;
+  ref.dt = spec.dt;
+  ref.orientation = spec.path.orientation_from_start ? Mat3(T0.linear()) : spec.path.orientation;
+  ref.t.resize(N);
+  ref.p_path.resize(N);
+  ref.q_ik.resize(N);
+  ref.q.resize(N);
+  ref.dq.resize(N);
+  ref.qdd.resize(N);
+  ref.p_d.resize(N);
+
+  // Cartesian path -> IK, nearest branch to the previous sample (q_start for the first).
+  PathNoise noise(spec.path);
+  Pose target = Pose::Identity();
+  target.linear() = ref.orientation;
+  Vec6 q_prev = spec.q_start;
+  IkOptions ik_options;
+  for (std::size_t k = 0; k < N; ++k) {
+    const double t = static_cast<double>(k) * spec.dt;
+    ref.t[k] = t;
+    const Vec3 p = path_point(spec.path, centre, t, noise.at(t));
+    ref.p_path[k] = p;
+    target.translation() = p;
+    ik_options.q6_hint = q_prev[5];  // q6 is free at a wrist singularity: keep it continuous
+    const IkSolutions sol = inverse_kinematics(model, target, ik_options);
+    Vec6 q;
+    if (nearest_solution(sol, q_prev, q) < 0)
+      throw InputError(where + "the path leaves the workspace at t = " + num(t) + " s (p = " +
+                       vec3_str(p) + " m)");
+    const SingularityMeasures m = singularity_measures(model, q);
+    const auto at = [&] { return " at t = " + num(t) + " s (p = " + vec3_str(p) + " m)"; };
+    if (m.wrist < spec.min_sin_wrist)
+      throw InputError(where + "the path passes near the wrist singularity (joint 5, |sin q5| = " +
+                       num(m.wrist, "%.3g") + " < min_sin_wrist " + num(spec.min_sin_wrist) + ")" +
+                       at());
+    if (m.elbow < spec.min_sin_elbow)
+      throw InputError(where + "the path passes near the elbow singularity (joint 3, |sin q3| = " +
+                       num(m.elbow, "%.3g") + " < min_sin_elbow " + num(spec.min_sin_elbow) + ")" +
+                       at());
+    if (m.shoulder < spec.min_shoulder_distance)
+      throw InputError(where +
+                       "the path passes near the shoulder singularity (wrist point " +
+                       num(m.shoulder, "%.3g") + " m from the base axis < min_shoulder_distance " +
+                       num(spec.min_shoulder_distance) + " m)" + at());
+    ref.q_ik[k] = q;
+    q_prev = q;
+  }
+
+  // Joint-space filter, each joint from rest at q_ik[0]; the input is linearly interpolated between
+  // samples (smoother than a hold, and no half-sample delay) and the filter integrated exactly.
+  const DiscreteFilter filter(spec.filter, spec.dt);
+  filter.run<kDof>(ref.q_ik.data(), N, ref.q_ik[0], ref.q.data(), ref.dq.data(), ref.qdd.data());
+
+  // Limits of the filtered reference; joints are named 1..6 in messages.
+  const RobotParams& P = model.params();
+  for (std::size_t k = 0; k < N; ++k) {
+    for (int i = 0; i < kDof; ++i) {
+      const double q = ref.q[k][i], dq = ref.dq[k][i];
+      const std::string joint = "joint " + std::to_string(i + 1);
+      if (q < P.position_min[i] || q > P.position_max[i])
+        throw InputError(where + joint + " leaves its position range at t = " + num(ref.t[k]) +
+                         " s (q = " + num(q) + " rad, range [" + num(P.position_min[i]) + ", " +
+                         num(P.position_max[i]) + "])");
+      if (std::abs(dq) > P.velocity_limit[i])
+        throw InputError(where + joint + " exceeds its velocity limit at t = " + num(ref.t[k]) +
+                         " s (dq = " + num(dq) + " rad/s, limit " + num(P.velocity_limit[i]) +
+                         " rad/s)");
+    }
+    ref.p_d[k] = tool_pose(model, ref.q[k]).translation();
+  }
+  return ref;
+}
+
+}  // namespace smctune
