@@ -7,3 +7,7 @@ add_executable(bench_dynamics bench_dynamics.cpp)
 target_include_directories(bench_dynamics PRIVATE ${PROJECT_SOURCE_DIR}/tests ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(bench_dynamics PRIVATE smctune::core benchmark::benchmark ${orocos_kdl_LIBRARIES})
 smctune_warnings(bench_dynamics)
+
+add_executable(bench_simulate bench_simulate.cpp)
+target_link_libraries(bench_simulate PRIVATE smctune::core benchmark::benchmark)
+smctune_warnings(bench_simulate)

@@ -17,6 +17,7 @@ add_library(smctune_core
   src/control.cpp
   src/plant.cpp
   src/simulate.cpp
+  src/provenance.cpp
 )
 add_library(smctune::core ALIAS smctune_core)
 set_target_properties(smctune_core PROPERTIES EXPORT_NAME core OUTPUT_NAME smctune_core)

@@ -57,3 +57,5 @@ smctune_test(test_metrics test_metrics.cpp)
 
 smctune_test(test_trajectory test_trajectory.cpp)
 smctune_test(test_trig test_trig.cpp)
+smctune_test(test_control test_control.cpp)
+smctune_test(test_simulate test_simulate.cpp)

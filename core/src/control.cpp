@@ -86,16 +86,19 @@ class SmcErl final : public ModelBasedController {
 class SmcIerl final : public ModelBasedController {
  public:
   SmcIerl(const RobotModel& model, const SmcIerlGains& g)
-      : ModelBasedController(model), g_(g), h_(g.h()) {}
+      : ModelBasedController(model), g_(g), h_(g.h()), log_eps_(std::log(g.eps)) {}
   ControllerKind kind() const override { return ControllerKind::smc_ierl; }
   void compute(const ControlInput& in, double, ControlOutput& out) override {
     const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
     Vec6 v;
     for (int i = 0; i < kDof; ++i) {
       const double a = std::abs(e[i]), sg = sign(e[i]);
-      const double p1 = std::pow(a, g_.r1 - 1);                       // |e|^(r1-1)
-      const double p2 = std::pow(std::max(a, g_.eps), g_.r2 - 1);    // regularised |e|^(r2-1)
-      const double s = de[i] + g_.mu1[i] * sg * p1 * a + g_.mu2[i] * sg * std::pow(a, g_.r2);  // (4)
+      // |e|^r as exp(r ln|e|): one logarithm serves both terms (pow is three times dearer)
+      const double la = std::log(a), le = a > g_.eps ? la : log_eps_;
+      const double p1 = a > 0 ? std::exp((g_.r1 - 1) * la) : 0.0;  // |e|^(r1-1), r1 > 1
+      const double p2 = std::exp((g_.r2 - 1) * le);                 // max(|e|, eps)^(r2-1)
+      const double q2 = a > 0 ? std::exp(g_.r2 * la) : 0.0;        // |e|^r2
+      const double s = de[i] + g_.mu1[i] * sg * p1 * a + g_.mu2[i] * sg * q2;  // (4)
       out.s[i] = s;
       // (28): qdd_d + d/dt of the surface's e-terms + reaching law (22)
       v[i] = in.qdd_d[i] + (g_.mu1[i] * g_.r1 * p1 + g_.mu2[i] * g_.r2 * p2) * de[i] +
@@ -106,7 +109,7 @@ class SmcIerl final : public ModelBasedController {
 
  private:
   SmcIerlGains g_;
-  double h_;
+  double h_, log_eps_;
 };
 
 }  // namespace

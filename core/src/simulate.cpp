@@ -16,7 +16,12 @@ using nlohmann::json;
 RobotParams ModelSpec::resolve(const std::string& source, const std::string& field) const {
   if (!(mass_scale > 0) || !std::isfinite(mass_scale))
     fail(source, field + ".mass_scale", "must be > 0", mass_scale);
-  RobotParams p = resolve_robot_params(params);
+  RobotParams p;
+  try {
+    p = resolve_robot_params(params);
+  } catch (const InputError& e) {
+    fail(source, field + ".params", e.what(), "\"" + params + "\"");
+  }
   for (LinkParams& L : p.links) {
     L.mass *= mass_scale;
     L.inertia *= mass_scale;

@@ -1,0 +1,45 @@
+// Wall time of one 10 s closed-loop run (10,000 control periods of 1 ms) per controller, on one core,
+// and the real-time factor (simulated seconds per wall second). The reference is built once, outside
+// the timed loop, as the optimiser does.
+//   bench_simulate --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+
+#include "smctune/simulate.hpp"
+
+namespace {
+
+using namespace smctune;
+
+void run(benchmark::State& st, ControllerKind kind, const char* experiment) {
+  const PreparedExperiment px(load_experiment(experiment), experiment);
+  const Gains gains = paper_gains(kind);
+  Trace trace;
+  double simulated = 0;
+  for (auto _ : st) {
+    const SimResult r = simulate(px, gains, trace);
+    benchmark::DoNotOptimize(r.metrics.tool_rms);
+    simulated += r.t_end;
+  }
+  st.counters["realtime_factor"] =
+      benchmark::Counter(simulated, benchmark::Counter::kIsRate);  // simulated s per wall s
+  st.counters["periods"] = static_cast<double>(px.reference.size() - 1);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(run, ctc, ControllerKind::ctc, "circle-uniform")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, smc_erl, ControllerKind::smc_erl, "circle-uniform")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, smc_ierl, ControllerKind::smc_ierl, "circle-uniform")
+    ->Unit(benchmark::kMillisecond);
+
+int main(int argc, char** argv) {
+  std::printf("note: Debian's libbenchmark reports \"Library was built as DEBUG\"; that concerns the "
+              "benchmark library itself, not this Release build, and is harmless.\n");
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,89 @@
+#pragma once
+// What a closed-loop run recorded, and the figures of merit computed from it (docs/METRICS.md).
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "smctune/types.hpp"
+
+namespace smctune {
+
+/// One run, sampled at the control instants t_k = k dt. Index k holds the state measured at t_k and
+/// the torque held over [t_k, t_k + dt). A diverged run is shorter than the reference.
+struct Trace {
+  double dt = 1e-3;
+  std::vector<double> t;
+  std::vector<Vec6> q, dq;        ///< plant state [rad, rad/s]
+  std::vector<Vec6> q_d, dq_d;    ///< reference
+  std::vector<Vec6> tau;          ///< applied torque, after saturation [N m]
+  std::vector<Vec6> tau_cmd;      ///< commanded torque, before saturation [N m]
+  std::vector<Vec6> tau_d;        ///< disturbance acting on the plant [N m]
+  std::vector<Vec6> s;            ///< sliding variable (zero for controllers without one)
+  std::vector<Vec3> p, p_d;       ///< actual and desired tool point [m]
+  std::size_t size() const { return t.size(); }
+  void clear();
+  void reserve(std::size_t n);
+};
+
+struct MetricOptions {
+  double tool_band = 1e-3;         ///< [m] convergence band of the tool-point error, finite, >= 0
+  double joint_band = 1e-3;        ///< [rad] convergence band of each joint error, finite, >= 0
+  double chatter_cutoff_hz = 15.0; ///< torque power above this frequency counts as chattering, > 0
+  /// Throws InputError "<source>: metrics.<field>: ..." for a value outside the ranges above.
+  void validate(const std::string& source) const;
+};
+
+struct Metrics {
+  MetricOptions options;  ///< the options these metrics were computed with (bands, cutoff)
+  std::size_t samples = 0;
+  double duration = 0;  ///< [s] covered by the trace
+  // tool-point position error e_p(t) = ||p_d - p|| [m]
+  double tool_rms = 0, tool_mean = 0, tool_variance = 0, tool_max = 0;
+  // joint errors e = q_d - q [rad]
+  Vec6 joint_rms = Vec6::Zero(), joint_max = Vec6::Zero();
+  /// Earliest time after which the error stays inside the band until the end [s]; equals
+  /// `duration` (and converged = false) when it never settles.
+  double tool_convergence_time = 0;
+  bool tool_converged = false;
+  Vec6 joint_convergence_time = Vec6::Zero();
+  // chattering
+  Vec6 torque_variation = Vec6::Zero();  ///< total variation of tau per second [N m / s]
+  double torque_variation_total = 0;     ///< sum over joints
+  Vec6 hf_power_share = Vec6::Zero();    ///< share of (mean-removed) torque power above the cutoff
+  double hf_power_share_total = 0;       ///< same, powers summed over joints
+  // effort and saturation
+  Vec6 effort = Vec6::Zero();            ///< integral of tau_i^2 dt [N^2 m^2 s]
+  double effort_total = 0;
+  Vec6 saturation_time = Vec6::Zero();   ///< time with |tau_cmd_i| above its limit [s]
+  double saturation_time_any = 0;        ///< time with any joint saturated [s]
+  // sliding variable
+  Vec6 sliding_rms = Vec6::Zero();
+  double sliding_rms_total = 0;          ///< sqrt(mean over time of ||s||^2)
+};
+
+/// Computes every metric; all results are finite for any finite trace (an empty trace gives zeros).
+/// `torque_limit` [N m], >= 0 (+inf: no limit). A trace whose vectors differ in length from `t`, a
+/// non-finite sample, dt <= 0 or a negative limit throw std::invalid_argument (a caller's bug); bad
+/// options throw InputError. Allocates only the FFT buffers, once per call.
+Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const MetricOptions& options);
+
+/// Length of the FFT used for hf_power_share of an N-sample trace: the smallest M >= N of the form
+/// 4 * 2^a 3^b 5^c (M = N for the usual N = 10000); the mean-removed torque is zero-padded to M.
+std::size_t chatter_fft_length(std::size_t samples);
+
+/// {"samples", "duration", "options", "tool_error", "joint_error", "chattering", "effort",
+/// "saturation_time", "sliding"}; the layout is in docs/METRICS.md.
+nlohmann::json to_json(const Metrics& metrics);
+/// The inverse of to_json, strict: every key is required and unknown keys are InputErrors naming
+/// `source` and the field. Doubles round-trip exactly through a dump/parse.
+Metrics metrics_from_json(const nlohmann::json& node, const std::string& source);
+
+nlohmann::json to_json(const MetricOptions& options);
+/// Reads a "metrics" options object of a config file: keys as the fields, each optional (taken from
+/// `base`), unknown keys rejected; validated. `prefix` is the object's path for messages.
+MetricOptions metric_options_from_json(const nlohmann::json& node, const std::string& source,
+                                       const std::string& prefix, MetricOptions base = {});
+
+}  // namespace smctune

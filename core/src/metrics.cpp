@@ -1,0 +1,345 @@
+// Figures of merit of one closed-loop run; every definition is in docs/METRICS.md.
+#include "smctune/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <unsupported/Eigen/FFT>  // Eigen's FFT module (kissfft back end)
+
+#include "smctune/json_io.hpp"
+
+namespace smctune {
+
+using nlohmann::json;
+
+void Trace::clear() {
+  t.clear();
+  q.clear();
+  dq.clear();
+  q_d.clear();
+  dq_d.clear();
+  tau.clear();
+  tau_cmd.clear();
+  tau_d.clear();
+  s.clear();
+  p.clear();
+  p_d.clear();
+}
+
+void Trace::reserve(std::size_t n) {
+  t.reserve(n);
+  q.reserve(n);
+  dq.reserve(n);
+  q_d.reserve(n);
+  dq_d.reserve(n);
+  tau.reserve(n);
+  tau_cmd.reserve(n);
+  tau_d.reserve(n);
+  s.reserve(n);
+  p.reserve(n);
+  p_d.reserve(n);
+}
+
+namespace {
+
+std::string with_prefix(const std::string& prefix, const char* key) {
+  return prefix.empty() ? std::string(key) : prefix + "." + key;
+}
+
+void check_options(const MetricOptions& o, const std::string& source, const std::string& prefix) {
+  if (!(std::isfinite(o.tool_band) && o.tool_band >= 0))
+    fail(source, with_prefix(prefix, "tool_band"), "must be finite and >= 0", o.tool_band);
+  if (!(std::isfinite(o.joint_band) && o.joint_band >= 0))
+    fail(source, with_prefix(prefix, "joint_band"), "must be finite and >= 0", o.joint_band);
+  if (!(std::isfinite(o.chatter_cutoff_hz) && o.chatter_cutoff_hz > 0))
+    fail(source, with_prefix(prefix, "chatter_cutoff_hz"), "must be finite and > 0",
+         o.chatter_cutoff_hz);
+}
+
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+
+template <typename V>
+void check_samples(const std::vector<V>& v, const char* name, std::size_t n) {
+  if (v.size() != n)
+    throw std::invalid_argument("compute_metrics: trace." + std::string(name) + " has " +
+                                std::to_string(v.size()) + " samples, trace.t has " +
+                                std::to_string(n));
+  for (std::size_t k = 0; k < n; ++k)
+    if (!v[k].allFinite())
+      throw std::invalid_argument("compute_metrics: trace." + std::string(name) + "[" +
+                                  std::to_string(k) + "] is not finite");
+}
+
+void check_trace(const Trace& tr, const Vec6& torque_limit) {
+  const std::size_t n = tr.size();
+  check_samples(tr.q, "q", n);
+  check_samples(tr.dq, "dq", n);
+  check_samples(tr.q_d, "q_d", n);
+  check_samples(tr.dq_d, "dq_d", n);
+  check_samples(tr.tau, "tau", n);
+  check_samples(tr.tau_cmd, "tau_cmd", n);
+  check_samples(tr.tau_d, "tau_d", n);
+  check_samples(tr.s, "s", n);
+  check_samples(tr.p, "p", n);
+  check_samples(tr.p_d, "p_d", n);
+  if (n > 0 && !(std::isfinite(tr.dt) && tr.dt > 0))
+    throw std::invalid_argument("compute_metrics: trace.dt must be finite and > 0 (got " +
+                                number(tr.dt) + ")");
+  for (int i = 0; i < kDof; ++i)
+    if (!(torque_limit[i] >= 0))  // also rejects NaN; +inf means "no limit"
+      throw std::invalid_argument("compute_metrics: torque_limit[" + std::to_string(i) +
+                                  "] must be >= 0 (got " + number(torque_limit[i]) + ")");
+}
+
+bool is_5_smooth(std::size_t m) {
+  for (std::size_t p : {2u, 3u, 5u})
+    while (m % p == 0) m /= p;
+  return m == 1;
+}
+
+/// Share of the power of the mean-removed columns above the cutoff, per joint and pooled
+/// (docs/METRICS.md, "High-frequency power share").
+void hf_power_share(const std::vector<Vec6>& tau, double dt, double cutoff_hz, Metrics& m) {
+  const std::size_t n = tau.size();
+  const std::size_t len = chatter_fft_length(n);
+  Vec6 mean = Vec6::Zero();
+  for (const Vec6& x : tau) mean += x;
+  mean /= static_cast<double>(n);
+
+  std::vector<double> x(len, 0.0);  // samples n..len-1 stay zero (padding)
+  std::vector<std::complex<double>> spectrum(len / 2 + 1);
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);  // bins 0..len/2 of the real transform (unscaled)
+  const double df = 1.0 / (static_cast<double>(len) * dt);  // bin spacing [Hz]
+
+  double high_all = 0, total_all = 0;
+  for (int i = 0; i < kDof; ++i) {
+    for (std::size_t k = 0; k < n; ++k) x[k] = tau[k][i] - mean[i];
+    fft.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(len));
+    double high = 0, total = 0;
+    for (std::size_t j = 1; j <= len / 2; ++j) {
+      const double power = std::norm(spectrum[j]);
+      total += power;
+      if (static_cast<double>(j) * df > cutoff_hz) high += power;
+    }
+    m.hf_power_share[i] = total > 0 ? high / total : 0.0;
+    high_all += high;
+    total_all += total;
+  }
+  m.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
+}
+
+json vec_json(const Vec6& v) {
+  json a = json::array();
+  for (int i = 0; i < kDof; ++i) a.push_back(v[i]);
+  return a;
+}
+
+bool required_bool(const JsonReader& r, const char* key) {
+  if (!r.has(key)) fail(r.source(), r.field(key), "is required", "nothing");
+  return r.get_bool(key, false);
+}
+
+}  // namespace
+
+void MetricOptions::validate(const std::string& source) const {
+  check_options(*this, source, "metrics");
+}
+
+std::size_t chatter_fft_length(std::size_t samples) {
+  std::size_t m = std::max<std::size_t>(samples, 1);
+  m = (m + 3) / 4 * 4;  // a multiple of 4 takes Eigen's fast real-input path
+  while (!is_5_smooth(m / 4)) m += 4;
+  return m;
+}
+
+Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const MetricOptions& options) {
+  options.validate("metric options");
+  check_trace(trace, torque_limit);
+  Metrics m;
+  m.options = options;
+  const std::size_t n = trace.size();
+  if (n == 0) return m;
+
+  const double dt = trace.dt;
+  const double nd = static_cast<double>(n);
+  m.samples = n;
+  m.duration = nd * dt;
+
+  // Tool-point error: first pass sums, max and the last sample outside the band.
+  double sum = 0, sum_sq = 0, max = 0;
+  std::size_t tool_last_out = 0;  // index of the last outside sample + 1 (0: none)
+  for (std::size_t k = 0; k < n; ++k) {
+    const double e = (trace.p_d[k] - trace.p[k]).norm();
+    sum += e;
+    sum_sq += e * e;
+    max = std::max(max, e);
+    if (e > options.tool_band) tool_last_out = k + 1;
+  }
+  m.tool_mean = sum / nd;
+  m.tool_rms = std::sqrt(sum_sq / nd);
+  m.tool_max = max;
+  double dev_sq = 0;  // second pass: population variance without cancellation
+  for (std::size_t k = 0; k < n; ++k) {
+    const double d = (trace.p_d[k] - trace.p[k]).norm() - m.tool_mean;
+    dev_sq += d * d;
+  }
+  m.tool_variance = dev_sq / nd;
+  m.tool_convergence_time = static_cast<double>(tool_last_out) * dt;
+  m.tool_converged = tool_last_out < n;
+
+  // One pass over the joint-space quantities.
+  const Vec6 limit = torque_limit * (1.0 + 1e-12);  // tolerance: a torque clamped to the limit
+  Vec6 joint_sq = Vec6::Zero(), joint_max = Vec6::Zero(), variation = Vec6::Zero();
+  Vec6 effort_sum = Vec6::Zero(), saturated = Vec6::Zero(), sliding_sq = Vec6::Zero();
+  Vec6 joint_last_out = Vec6::Zero();  // as tool_last_out, per joint (exact integers)
+  std::size_t saturated_any = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec6 e = trace.q_d[k] - trace.q[k];
+    joint_sq += e.cwiseAbs2();
+    joint_max = joint_max.cwiseMax(e.cwiseAbs());
+    for (int i = 0; i < kDof; ++i)
+      if (std::abs(e[i]) > options.joint_band) joint_last_out[i] = static_cast<double>(k + 1);
+    const Vec6& tau = trace.tau[k];
+    if (k > 0) variation += (tau - trace.tau[k - 1]).cwiseAbs();
+    effort_sum += tau.cwiseAbs2();
+    const Eigen::Array<bool, kDof, 1> over = trace.tau_cmd[k].cwiseAbs().array() > limit.array();
+    saturated += over.cast<double>().matrix();
+    if (over.any()) ++saturated_any;
+    sliding_sq += trace.s[k].cwiseAbs2();
+  }
+  m.joint_rms = (joint_sq / nd).cwiseSqrt();
+  m.joint_max = joint_max;
+  m.joint_convergence_time = joint_last_out * dt;
+  m.torque_variation = variation / m.duration;
+  m.torque_variation_total = m.torque_variation.sum();
+  m.effort = effort_sum * dt;
+  m.effort_total = m.effort.sum();
+  m.saturation_time = saturated * dt;
+  m.saturation_time_any = static_cast<double>(saturated_any) * dt;
+  m.sliding_rms = (sliding_sq / nd).cwiseSqrt();
+  m.sliding_rms_total = std::sqrt(sliding_sq.sum() / nd);
+
+  hf_power_share(trace.tau, dt, options.chatter_cutoff_hz, m);
+  return m;
+}
+
+json to_json(const MetricOptions& o) {
+  return {{"tool_band", o.tool_band},
+          {"joint_band", o.joint_band},
+          {"chatter_cutoff_hz", o.chatter_cutoff_hz}};
+}
+
+MetricOptions metric_options_from_json(const json& node, const std::string& source,
+                                       const std::string& prefix, MetricOptions base) {
+  const JsonReader r(node, source, prefix);
+  r.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz"});
+  base.tool_band = r.get_number("tool_band", base.tool_band);
+  base.joint_band = r.get_number("joint_band", base.joint_band);
+  base.chatter_cutoff_hz = r.get_number("chatter_cutoff_hz", base.chatter_cutoff_hz);
+  check_options(base, source, prefix);
+  return base;
+}
+
+json to_json(const Metrics& m) {
+  return {
+      {"samples", m.samples},
+      {"duration", m.duration},
+      {"options", to_json(m.options)},
+      {"tool_error",
+       {{"rms", m.tool_rms},
+        {"mean", m.tool_mean},
+        {"variance", m.tool_variance},
+        {"max", m.tool_max},
+        {"convergence_time", m.tool_convergence_time},
+        {"converged", m.tool_converged}}},
+      {"joint_error",
+       {{"rms", vec_json(m.joint_rms)},
+        {"max", vec_json(m.joint_max)},
+        {"convergence_time", vec_json(m.joint_convergence_time)}}},
+      {"chattering",
+       {{"torque_variation", vec_json(m.torque_variation)},
+        {"torque_variation_total", m.torque_variation_total},
+        {"hf_power_share", vec_json(m.hf_power_share)},
+        {"hf_power_share_total", m.hf_power_share_total}}},
+      {"effort", {{"per_joint", vec_json(m.effort)}, {"total", m.effort_total}}},
+      {"saturation_time",
+       {{"per_joint", vec_json(m.saturation_time)}, {"any", m.saturation_time_any}}},
+      {"sliding", {{"rms", vec_json(m.sliding_rms)}, {"total", m.sliding_rms_total}}},
+  };
+}
+
+Metrics metrics_from_json(const json& node, const std::string& source) {
+  const JsonReader r(node, source);
+  r.allow_keys({"samples", "duration", "options", "tool_error", "joint_error", "chattering",
+                "effort", "saturation_time", "sliding"});
+  Metrics m;
+  const long long samples = r.get_integer("samples");
+  if (samples < 0) fail(source, "samples", "must be >= 0", std::to_string(samples));
+  m.samples = static_cast<std::size_t>(samples);
+  m.duration = r.get_number("duration");
+  {
+    const JsonReader o = r.object("options");
+    o.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz"});
+    m.options.tool_band = o.get_number("tool_band");
+    m.options.joint_band = o.get_number("joint_band");
+    m.options.chatter_cutoff_hz = o.get_number("chatter_cutoff_hz");
+    check_options(m.options, source, "options");
+  }
+  {
+    const JsonReader o = r.object("tool_error");
+    o.allow_keys({"rms", "mean", "variance", "max", "convergence_time", "converged"});
+    m.tool_rms = o.get_number("rms");
+    m.tool_mean = o.get_number("mean");
+    m.tool_variance = o.get_number("variance");
+    m.tool_max = o.get_number("max");
+    m.tool_convergence_time = o.get_number("convergence_time");
+    m.tool_converged = required_bool(o, "converged");
+  }
+  {
+    const JsonReader o = r.object("joint_error");
+    o.allow_keys({"rms", "max", "convergence_time"});
+    m.joint_rms = o.get_vec<kDof>("rms");
+    m.joint_max = o.get_vec<kDof>("max");
+    m.joint_convergence_time = o.get_vec<kDof>("convergence_time");
+  }
+  {
+    const JsonReader o = r.object("chattering");
+    o.allow_keys({"torque_variation", "torque_variation_total", "hf_power_share",
+                  "hf_power_share_total"});
+    m.torque_variation = o.get_vec<kDof>("torque_variation");
+    m.torque_variation_total = o.get_number("torque_variation_total");
+    m.hf_power_share = o.get_vec<kDof>("hf_power_share");
+    m.hf_power_share_total = o.get_number("hf_power_share_total");
+  }
+  {
+    const JsonReader o = r.object("effort");
+    o.allow_keys({"per_joint", "total"});
+    m.effort = o.get_vec<kDof>("per_joint");
+    m.effort_total = o.get_number("total");
+  }
+  {
+    const JsonReader o = r.object("saturation_time");
+    o.allow_keys({"per_joint", "any"});
+    m.saturation_time = o.get_vec<kDof>("per_joint");
+    m.saturation_time_any = o.get_number("any");
+  }
+  {
+    const JsonReader o = r.object("sliding");
+    o.allow_keys({"rms", "total"});
+    m.sliding_rms = o.get_vec<kDof>("rms");
+    m.sliding_rms_total = o.get_number("total");
+  }
+  return m;
+}
+
+}  // namespace smctune

@@ -1,0 +1,228 @@
+#include "commands.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "figures.hpp"
+#include "smctune/json_io.hpp"
+#include "smctune/kinematics.hpp"
+#include "smctune/provenance.hpp"
+
+namespace smctune::cli {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+constexpr double kPi = 3.14159265358979323846;
+
+json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+json mat_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec_json(m.row(r).transpose()));
+  return rows;
+}
+
+Vec6 joint_vector(const std::vector<double>& v, const std::string& flag) {
+  if (v.size() != static_cast<std::size_t>(kDof))
+    throw InputError(flag + ": expected " + std::to_string(kDof) + " comma-separated values, got " +
+                     std::to_string(v.size()));
+  Vec6 q;
+  for (int i = 0; i < kDof; ++i) {
+    if (!std::isfinite(v[i]))
+      throw InputError(flag + "[" + std::to_string(i) + "]: must be finite (got " +
+                       std::to_string(v[i]) + ")");
+    q[i] = v[i];
+  }
+  return q;
+}
+
+struct Run {
+  std::string experiment;
+  Gains gains;
+  SimResult result;
+  Trace trace;
+  double wall_seconds = 0;
+};
+
+Run run_one(const PreparedExperiment& px, const Gains& gains) {
+  Run r;
+  r.experiment = px.experiment.name;
+  r.gains = gains;
+  const auto t0 = std::chrono::steady_clock::now();
+  r.result = simulate(px, gains, r.trace);
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+json run_json(const Run& r) {
+  return {{"experiment", r.experiment},
+          {"controller", to_string(r.gains.kind)},
+          {"gains", to_json(r.gains)},
+          {"status", to_string(r.result.status)},
+          {"divergence_reason", r.result.reason},
+          {"t_end", r.result.t_end},
+          {"metrics", to_json(r.result.metrics)},
+          {"rhs_evaluations", r.result.rhs_evaluations},
+          {"wall_seconds", r.wall_seconds}};
+}
+
+PreparedExperiment prepare(const std::string& name_or_path) {
+  const std::string path = resolve_data_file("experiments", name_or_path, "experiment");
+  return PreparedExperiment(experiment_from_json(read_json_file(path), path), path);
+}
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+}  // namespace
+
+Gains load_gains(const std::string& path) {
+  const json doc = read_json_file(path);
+  if (doc.is_object() && doc.contains("tuned")) return gains_from_json(doc.at("tuned"), path + " (tuned)");
+  return gains_from_json(doc, path);
+}
+
+std::string trace_csv(const Trace& tr) {
+  std::ostringstream os;
+  os.precision(10);
+  os << "t";
+  const char* groups[] = {"q", "q_d", "e", "dq", "dq_d", "tau", "tau_cmd", "tau_d", "s"};
+  for (const char* g : groups)
+    for (int i = 1; i <= kDof; ++i) os << ',' << g << i;
+  os << ",x,y,z,x_d,y_d,z_d,tool_error\n";
+  for (std::size_t k = 0; k < tr.size(); ++k) {
+    os << tr.t[k];
+    const Vec6 e = tr.q_d[k] - tr.q[k];
+    for (const Vec6* v : {&tr.q[k], &tr.q_d[k], &e, &tr.dq[k], &tr.dq_d[k], &tr.tau[k],
+                          &tr.tau_cmd[k], &tr.tau_d[k], &tr.s[k]})
+      for (int i = 0; i < kDof; ++i) os << ',' << (*v)[i];
+    for (const Vec3* v : {&tr.p[k], &tr.p_d[k]})
+      for (int i = 0; i < 3; ++i) os << ',' << (*v)[i];
+    os << ',' << (tr.p_d[k] - tr.p[k]).norm() << '\n';
+  }
+  return os.str();
+}
+
+int run_model(const ModelArgs& args) {
+  const RobotModel model(resolve_robot_params(args.params));
+  // default: the paper's initial configuration, read as CoppeliaSim angles (docs/MODEL.md)
+  const Vec6 q = args.q.empty()
+                     ? (Vec6() << 0, 11 * kPi / 18, 5 * kPi / 6, -kPi / 2, kPi / 2, 0).finished()
+                     : joint_vector(args.q, "--q");
+  Workspace ws;
+  const Pose T = tool_pose(model, q);
+  json out = {{"parameter_set", to_json(model.params())},
+              {"q", vec_json(q)},
+              {"tool_pose",
+               {{"position", vec_json(T.translation())}, {"rotation", mat_json(T.linear())}}},
+              {"gravity_torque", vec_json(gravity_torque(model, ws, q))},
+              {"mass_matrix", mat_json(mass_matrix(model, ws, q))}};
+  if (!args.dq.empty()) {
+    const Vec6 dq = joint_vector(args.dq, "--dq");
+    out["dq"] = vec_json(dq);
+    out["coriolis_torque"] = vec_json(coriolis_torque(model, ws, q, dq));
+  }
+  std::cout << out.dump(2) << '\n';
+  return 0;
+}
+
+int run_simulate(const SimulateArgs& args) {
+  const Gains gains =
+      args.gains_file.empty()
+          ? paper_gains(controller_kind_from_string(args.controller, "--controller", "value"))
+          : load_gains(args.gains_file);
+  const PreparedExperiment px = prepare(args.experiment);
+  const Run r = run_one(px, gains);
+  const std::string stem = (fs::path(args.out_dir) / (r.experiment + "_" + to_string(gains.kind))).string();
+  json out = run_json(r);
+  out["experiment_config"] = to_json(px.experiment);
+  out["provenance"] = provenance();
+  out["threads"] = 1;
+  write_file_atomic(stem + ".csv", trace_csv(r.trace));
+  write_file_atomic(stem + ".json", out.dump(2) + "\n");
+  std::cout << out["metrics"].dump(2) << '\n';
+  std::fprintf(stderr, "smctune: %s with %s: %s, tool-point RMS error %.3f mm (%.1f ms); wrote %s.json and %s.csv\n",
+               r.experiment.c_str(), to_string(gains.kind), to_string(r.result.status),
+               1e3 * r.result.metrics.tool_rms, 1e3 * r.wall_seconds, stem.c_str(), stem.c_str());
+  return 0;
+}
+
+int run_compare(const CompareArgs& args) {
+  std::vector<Gains> gains = {paper_gains(ControllerKind::ctc), paper_gains(ControllerKind::smc_erl),
+                              paper_gains(ControllerKind::smc_ierl)};
+  for (const std::string& f : args.gains_files) {
+    const Gains g = load_gains(f);
+    gains[static_cast<int>(g.kind)] = g;
+  }
+  std::vector<PreparedExperiment> experiments;
+  for (const std::string& e : args.experiments) experiments.push_back(prepare(e));
+
+  std::vector<Run> runs;
+  for (const PreparedExperiment& px : experiments)
+    for (const Gains& g : gains) runs.push_back(run_one(px, g));
+
+  // table on stdout, CSV and JSON files
+  std::ostringstream table, csv;
+  csv << "experiment,controller,status,tool_rms_mm,tool_mean_mm,tool_variance_mm2,tool_max_mm,"
+         "convergence_time_s,torque_variation_Nm_per_s,hf_power_share,effort,saturation_time_s,"
+         "sliding_rms\n";
+  char line[512];
+  std::snprintf(line, sizeof line, "%-18s %-9s %-9s %9s %9s %10s %9s %7s %10s %7s %10s %6s %9s\n",
+                "experiment", "control", "status", "rms[mm]", "mean[mm]", "var[mm2]", "max[mm]",
+                "conv[s]", "TV[Nm/s]", "HF[%]", "effort", "sat[s]", "s_rms");
+  table << line;
+  json jruns = json::array();
+  for (const Run& r : runs) {
+    const Metrics& m = r.result.metrics;
+    const char* status = to_string(r.result.status);
+    std::snprintf(line, sizeof line,
+                  "%-18s %-9s %-9s %9.3f %9.3f %10.4f %9.3f %7.3f %10.1f %7.2f %10.1f %6.3f %9.4f\n",
+                  r.experiment.c_str(), to_string(r.gains.kind), status, 1e3 * m.tool_rms,
+                  1e3 * m.tool_mean, 1e6 * m.tool_variance, 1e3 * m.tool_max,
+                  m.tool_convergence_time, m.torque_variation_total, 100 * m.hf_power_share_total,
+                  m.effort_total, m.saturation_time_any, m.sliding_rms_total);
+    table << line;
+    csv << r.experiment << ',' << to_string(r.gains.kind) << ',' << status << ','
+        << fmt("%.6g", 1e3 * m.tool_rms) << ',' << fmt("%.6g", 1e3 * m.tool_mean) << ','
+        << fmt("%.6g", 1e6 * m.tool_variance) << ',' << fmt("%.6g", 1e3 * m.tool_max) << ','
+        << fmt("%.6g", m.tool_convergence_time) << ',' << fmt("%.6g", m.torque_variation_total)
+        << ',' << fmt("%.6g", m.hf_power_share_total) << ',' << fmt("%.6g", m.effort_total) << ','
+        << fmt("%.6g", m.saturation_time_any) << ',' << fmt("%.6g", m.sliding_rms_total) << '\n';
+    jruns.push_back(run_json(r));
+  }
+  json exps = json::array();
+  for (const PreparedExperiment& px : experiments) exps.push_back(to_json(px.experiment));
+  const json out = {{"runs", jruns}, {"experiments", exps}, {"provenance", provenance()},
+                    {"threads", 1}};
+  const fs::path dir(args.out_dir);
+  write_file_atomic((dir / "compare.json").string(), out.dump(2) + "\n");
+  write_file_atomic((dir / "compare.csv").string(), csv.str());
+  for (const Run& r : runs)
+    write_file_atomic((dir / "traces" / (r.experiment + "_" + to_string(r.gains.kind) + ".csv")).string(),
+                      trace_csv(r.trace));
+  std::cout << table.str();
+  std::string figure_note;
+  if (args.figures) {
+    std::vector<std::string> names;
+    for (const PreparedExperiment& px : experiments) names.push_back(px.experiment.name);
+    figure_note = make_compare_figures(dir.string(), names);
+  }
+  std::fprintf(stderr, "smctune: wrote %s/compare.json, compare.csv, traces/%s\n",
+               dir.string().c_str(), figure_note.empty() ? "" : ("; " + figure_note).c_str());
+  return 0;
+}
+
+}  // namespace smctune::cli

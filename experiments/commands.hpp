@@ -1,0 +1,41 @@
+#pragma once
+// The subcommands of smctune, apart from argument parsing (main.cpp holds CLI11).
+#include <string>
+#include <vector>
+
+#include "smctune/simulate.hpp"
+
+namespace smctune::cli {
+
+struct ModelArgs {
+  std::string params = "paper";
+  std::vector<double> q;
+  std::vector<double> dq;
+};
+int run_model(const ModelArgs& args);
+
+struct SimulateArgs {
+  std::string experiment = "circle-uniform";
+  std::string controller = "smc-ierl";  ///< used when no gains file is given
+  std::string gains_file;               ///< gains JSON (a gains file or a tuned-gains result)
+  std::string out_dir = "results/simulate";
+};
+int run_simulate(const SimulateArgs& args);
+
+struct CompareArgs {
+  std::vector<std::string> experiments = {"circle-uniform", "circle-disturbed", "circle-nonuniform",
+                                          "square-nonuniform"};
+  std::vector<std::string> gains_files;  ///< each replaces the paper gains of its controller
+  std::string out_dir = "results/compare";
+  bool figures = true;
+};
+int run_compare(const CompareArgs& args);
+
+/// Reads a gains file: {"controller", "gains"} or a tuned-gains result holding such an object
+/// under "tuned".
+Gains load_gains(const std::string& path);
+
+/// The time series of a run as CSV: one row per control sample.
+std::string trace_csv(const Trace& trace);
+
+}  // namespace smctune::cli

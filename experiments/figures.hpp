@@ -1,0 +1,14 @@
+#pragma once
+// PNG figures of a `compare` run, drawn by gnuplot from the trace CSV files.
+#include <string>
+#include <vector>
+
+namespace smctune::cli {
+
+/// Draws, for each experiment, the figures of the paper's Figures 3-14 from
+/// <dir>/traces/<experiment>_<controller>.csv and <dir>/compare.csv into <dir>/figures/.
+/// Returns a one-line note for the user (where the figures are, or why there are none: gnuplot
+/// missing or failing is reported, not fatal).
+std::string make_compare_figures(const std::string& dir, const std::vector<std::string>& experiments);
+
+}  // namespace smctune::cli
