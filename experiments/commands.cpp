@@ -207,6 +207,21 @@ int run_compare(const CompareArgs& args) {
   for (const PreparedExperiment& px : experiments) exps.push_back(to_json(px.experiment));
   const json out = {{"runs", jruns}, {"experiments", exps}, {"provenance", provenance()},
                     {"threads", 1}};
+  if (!args.golden_out.empty()) {
+    json golden = json::array();
+    for (const Run& r : runs)
+      golden.push_back({{"experiment", r.experiment},
+                        {"controller", to_string(r.gains.kind)},
+                        {"status", to_string(r.result.status)},
+                        {"t_end", r.result.t_end},
+                        {"metrics", to_json(r.result.metrics)}});
+    const json doc = {{"note", "Golden metrics of the paper's default gains on the shipped experiments. "
+                               "Regenerate only with: smctune compare --no-figures --write-golden "
+                               "data/golden/paper-gains.json (docs/REPRODUCTION.md)."},
+                      {"runs", golden},
+                      {"provenance", provenance()}};
+    write_file_atomic(args.golden_out, doc.dump(2) + "\n");
+  }
   const fs::path dir(args.out_dir);
   write_file_atomic((dir / "compare.json").string(), out.dump(2) + "\n");
   write_file_atomic((dir / "compare.csv").string(), csv.str());

@@ -28,6 +28,7 @@ struct CompareArgs {
   std::vector<std::string> gains_files;  ///< each replaces the paper gains of its controller
   std::string out_dir = "results/compare";
   bool figures = true;
+  std::string golden_out;  ///< if set, also write the regression golden file (data/golden/)
 };
 int run_compare(const CompareArgs& args);
 

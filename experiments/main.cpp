@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
                       "gains JSON replacing the paper gains of its controller (repeatable)");
   cmp_cmd->add_option("-o,--out", cmp_args.out_dir, "output directory")->capture_default_str();
   cmp_cmd->add_flag("!--no-figures", cmp_args.figures, "skip the gnuplot figures");
+  cmp_cmd->add_option("--write-golden", cmp_args.golden_out,
+                      "also write the regression golden file (only with the paper gains)");
 
   try {
     app.parse(argc, argv);

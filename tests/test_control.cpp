@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 #include <nlohmann/json.hpp>
 
 #include "smctune/control.hpp"

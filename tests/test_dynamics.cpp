@@ -127,6 +127,11 @@ TEST_P(Dynamics, SplitTermsAddUpToInverseDynamics) {
     EXPECT_LT(rel_err(nonlinear_effects(model, ws, q, dq),
                       coriolis_torque(model, ws, q, dq) + gravity_torque(model, ws, q)),
               1e-12);
+    Mat6 M;
+    Vec6 n;
+    mass_matrix_and_nonlinear_effects(model, ws, q, dq, M, n);
+    EXPECT_EQ(M, mass_matrix(model, ws, q));
+    EXPECT_EQ(n, nonlinear_effects(model, ws, q, dq));
   }
 }
 

@@ -101,6 +101,7 @@ void check_trace(const Trace& tr, const Vec6& torque_limit) {
 }
 
 bool is_5_smooth(std::size_t m) {
+  if (m == 0) return false;
   for (std::size_t p : {2u, 3u, 5u})
     while (m % p == 0) m /= p;
   return m == 1;

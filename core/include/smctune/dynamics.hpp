@@ -3,8 +3,6 @@
 //
 // All functions take the immutable model by const reference and a per-thread Workspace for scratch;
 // none allocates on the heap. Vectors are 6 joint values [rad, rad/s, rad/s^2, N m].
-#include <Eigen/Cholesky>
-
 #include "smctune/model.hpp"
 
 namespace smctune {
@@ -14,7 +12,6 @@ struct Workspace {
   std::array<double, kDof> c{}, s{};  ///< cos and sin of q
   Mat6 M;
   Vec6 bias;
-  Eigen::LLT<Mat6> llt;
 };
 
 /// Inverse dynamics (recursive Newton-Euler): tau = M(q) qdd + C(q,dq) dq + G(q).
@@ -29,6 +26,9 @@ Vec6 nonlinear_effects(const RobotModel& model, Workspace& ws, const Vec6& q, co
 /// Joint-space mass matrix M(q) (composite rigid body algorithm), symmetric positive definite.
 void mass_matrix(const RobotModel& model, Workspace& ws, const Vec6& q, Mat6& M);
 Mat6 mass_matrix(const RobotModel& model, Workspace& ws, const Vec6& q);
+/// M(q) and C(q,dq) dq + G(q) in one call (the trigonometry of q is shared).
+void mass_matrix_and_nonlinear_effects(const RobotModel& model, Workspace& ws, const Vec6& q,
+                                       const Vec6& dq, Mat6& M, Vec6& nle);
 /// Forward dynamics: qdd = M(q)^-1 (tau - C(q,dq) dq - G(q)).
 Vec6 forward_dynamics(const RobotModel& model, Workspace& ws, const Vec6& q, const Vec6& dq,
                       const Vec6& tau);
