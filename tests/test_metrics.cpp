@@ -1,7 +1,6 @@
 // Metrics of a run (docs/METRICS.md) checked against values computed by hand for synthetic traces.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <complex>
 #include <random>
@@ -107,6 +106,22 @@ TEST(Metrics, ConstantToolErrorHasEqualRmsMeanMaxAndZeroVariance) {
   EXPECT_DOUBLE_EQ(m.duration, 1.0);
 }
 
+TEST(Metrics, SteadyStateWindowStartsAtSteadyAfter) {
+  // 4 s at 1 kHz: error 0.05 m before t = 2 s, 0.001 m after; steady window = the last 2000 samples
+  Trace tr = zero_trace(4000);
+  for (std::size_t k = 0; k < tr.size(); ++k) tr.p_d[k] = Vec3(k < 2000 ? 0.05 : 0.001, 0, 0);
+  const Metrics m = metrics_of(tr);
+  EXPECT_NEAR(m.tool_steady_rms, 0.001, 1e-15);
+  EXPECT_NEAR(m.tool_steady_max, 0.001, 1e-15);
+  EXPECT_NEAR(m.tool_rms, std::sqrt((0.05 * 0.05 + 0.001 * 0.001) / 2), 1e-13);  // 4000-term sum
+  // a run that ends before the window falls back to the whole run
+  Trace short_run = zero_trace(1000);
+  for (auto& pd : short_run.p_d) pd = Vec3(0.02, 0, 0);
+  const Metrics s = metrics_of(short_run);
+  EXPECT_EQ(s.tool_steady_rms, s.tool_rms);
+  EXPECT_EQ(s.tool_steady_max, s.tool_max);
+}
+
 TEST(Metrics, AlternatingToolErrorHasTheTwoPointMeanAndPopulationVariance) {
   const double a = 0.01, b = 0.03;  // e_k = a, b, a, b, ...
   Trace tr = zero_trace(100);
@@ -187,17 +202,15 @@ TEST(Metrics, HighFrequencyShareSeparatesSinesAboveAndBelowTheCutoff) {
   EXPECT_NEAR(m.hf_power_share_total, 2.0 / 12.0, 1e-3);
 }
 
-TEST(Metrics, HighFrequencyShareOfAPrimeLengthTraceIsPaddedAndFast) {
+TEST(Metrics, HighFrequencyShareOfAPrimeLengthTraceIsPadded) {
   // 10007 samples (prime): zero-padded to chatter_fft_length = 10240; off-bin leakage is small.
+  // (Speed is a benchmark matter, not a test's: padding makes this ~1000x faster than the raw FFT.)
+  EXPECT_EQ(chatter_fft_length(10007), 10240u);
   Trace tr = zero_trace(10007);
   for (std::size_t k = 0; k < tr.size(); ++k)
     tr.tau[k][0] = sine(3.0, 2.0, tr.t[k]) + sine(1.0, 40.0, tr.t[k]);
-  const auto start = std::chrono::steady_clock::now();
   const Metrics m = metrics_of(tr);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_NEAR(m.hf_power_share[0], 0.1, 5e-3);
-  EXPECT_LT(seconds, 0.5) << "an unpadded prime-length FFT takes about a second";
 }
 
 TEST(Metrics, HighFrequencyShareAgreesWithADirectDft) {

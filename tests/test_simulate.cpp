@@ -266,7 +266,7 @@ TEST(ExperimentFile, RejectionsNameTheField) {
       {[](json& d) { d["plant"]["params"] = "ur10"; }, "ur10"},
       {[](json& d) { d["plant"]["payload"] = {{"mass", -1}, {"com", {0, 0, 0}}}; }, "payload.mass"},
       {[](json& d) { d["initial_error"] = {1, 2}; }, "initial_error"},
-      {[](json& d) { d["metrics"]["tool_band"] = 0; }, "metrics.tool_band"},
+      {[](json& d) { d["metrics"]["tool_band"] = -1; }, "metrics.tool_band"},
       {[](json& d) { d["reference"]["path"]["radius"] = 2.0; }, "workspace"},
       {[](json& d) {
          d["reference"]["path"]["period"] = 0.5;

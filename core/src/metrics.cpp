@@ -59,6 +59,8 @@ void check_options(const MetricOptions& o, const std::string& source, const std:
   if (!(std::isfinite(o.chatter_cutoff_hz) && o.chatter_cutoff_hz > 0))
     fail(source, with_prefix(prefix, "chatter_cutoff_hz"), "must be finite and > 0",
          o.chatter_cutoff_hz);
+  if (!(std::isfinite(o.steady_after) && o.steady_after >= 0))
+    fail(source, with_prefix(prefix, "steady_after"), "must be finite and >= 0", o.steady_after);
 }
 
 std::string number(double x) {
@@ -177,18 +179,26 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   m.duration = nd * dt;
 
   // Tool-point error: first pass sums, max and the last sample outside the band.
-  double sum = 0, sum_sq = 0, max = 0;
+  double sum = 0, sum_sq = 0, max = 0, steady_sq = 0, steady_max = 0;
   std::size_t tool_last_out = 0;  // index of the last outside sample + 1 (0: none)
+  std::size_t steady_n = 0;
   for (std::size_t k = 0; k < n; ++k) {
     const double e = (trace.p_d[k] - trace.p[k]).norm();
     sum += e;
     sum_sq += e * e;
     max = std::max(max, e);
     if (e > options.tool_band) tool_last_out = k + 1;
+    if (static_cast<double>(k) * dt >= options.steady_after) {
+      steady_sq += e * e;
+      steady_max = std::max(steady_max, e);
+      ++steady_n;
+    }
   }
   m.tool_mean = sum / nd;
   m.tool_rms = std::sqrt(sum_sq / nd);
   m.tool_max = max;
+  m.tool_steady_rms = steady_n ? std::sqrt(steady_sq / static_cast<double>(steady_n)) : m.tool_rms;
+  m.tool_steady_max = steady_n ? steady_max : m.tool_max;
   double dev_sq = 0;  // second pass: population variance without cancellation
   for (std::size_t k = 0; k < n; ++k) {
     const double d = (trace.p_d[k] - trace.p[k]).norm() - m.tool_mean;
@@ -237,13 +247,15 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
 json to_json(const MetricOptions& o) {
   return {{"tool_band", o.tool_band},
           {"joint_band", o.joint_band},
-          {"chatter_cutoff_hz", o.chatter_cutoff_hz}};
+          {"chatter_cutoff_hz", o.chatter_cutoff_hz},
+          {"steady_after", o.steady_after}};
 }
 
 MetricOptions metric_options_from_json(const json& node, const std::string& source,
                                        const std::string& prefix, MetricOptions base) {
   const JsonReader r(node, source, prefix);
-  r.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz"});
+  r.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz", "steady_after"});
+  base.steady_after = r.get_number("steady_after", base.steady_after);
   base.tool_band = r.get_number("tool_band", base.tool_band);
   base.joint_band = r.get_number("joint_band", base.joint_band);
   base.chatter_cutoff_hz = r.get_number("chatter_cutoff_hz", base.chatter_cutoff_hz);
@@ -261,6 +273,8 @@ json to_json(const Metrics& m) {
         {"mean", m.tool_mean},
         {"variance", m.tool_variance},
         {"max", m.tool_max},
+        {"steady_rms", m.tool_steady_rms},
+        {"steady_max", m.tool_steady_max},
         {"convergence_time", m.tool_convergence_time},
         {"converged", m.tool_converged}}},
       {"joint_error",
@@ -290,7 +304,8 @@ Metrics metrics_from_json(const json& node, const std::string& source) {
   m.duration = r.get_number("duration");
   {
     const JsonReader o = r.object("options");
-    o.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz"});
+    o.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz", "steady_after"});
+    m.options.steady_after = o.get_number("steady_after");
     m.options.tool_band = o.get_number("tool_band");
     m.options.joint_band = o.get_number("joint_band");
     m.options.chatter_cutoff_hz = o.get_number("chatter_cutoff_hz");
@@ -298,7 +313,10 @@ Metrics metrics_from_json(const json& node, const std::string& source) {
   }
   {
     const JsonReader o = r.object("tool_error");
-    o.allow_keys({"rms", "mean", "variance", "max", "convergence_time", "converged"});
+    o.allow_keys({"rms", "mean", "variance", "max", "steady_rms", "steady_max", "convergence_time",
+                  "converged"});
+    m.tool_steady_rms = o.get_number("steady_rms");
+    m.tool_steady_max = o.get_number("steady_max");
     m.tool_rms = o.get_number("rms");
     m.tool_mean = o.get_number("mean");
     m.tool_variance = o.get_number("variance");

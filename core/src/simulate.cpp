@@ -109,18 +109,8 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
     if (!(e.sim.speed_bound > 0))
       fail(source, "simulation.speed_bound", "must be > 0", e.sim.speed_bound);
   }
-  if (r.has("metrics")) {
-    const JsonReader m = r.object("metrics");
-    m.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz"});
-    MetricOptions& o = e.sim.metrics;
-    o.tool_band = m.get_number("tool_band", o.tool_band);
-    o.joint_band = m.get_number("joint_band", o.joint_band);
-    o.chatter_cutoff_hz = m.get_number("chatter_cutoff_hz", o.chatter_cutoff_hz);
-    if (!(o.tool_band > 0)) fail(source, "metrics.tool_band", "must be > 0", o.tool_band);
-    if (!(o.joint_band > 0)) fail(source, "metrics.joint_band", "must be > 0", o.joint_band);
-    if (!(o.chatter_cutoff_hz > 0))
-      fail(source, "metrics.chatter_cutoff_hz", "must be > 0", o.chatter_cutoff_hz);
-  }
+  if (r.has("metrics"))
+    e.sim.metrics = metric_options_from_json(r.node().at("metrics"), source, "metrics", e.sim.metrics);
   return e;
 }
 
@@ -150,10 +140,7 @@ json to_json(const Experiment& e) {
             {"rtol", o.rtol},
             {"atol", o.atol},
             {"speed_bound", e.sim.speed_bound}}},
-          {"metrics",
-           {{"tool_band", e.sim.metrics.tool_band},
-            {"joint_band", e.sim.metrics.joint_band},
-            {"chatter_cutoff_hz", e.sim.metrics.chatter_cutoff_hz}}}};
+          {"metrics", to_json(e.sim.metrics)}};
 }
 
 PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source)

@@ -31,6 +31,8 @@ struct MetricOptions {
   double tool_band = 1e-3;         ///< [m] convergence band of the tool-point error, finite, >= 0
   double joint_band = 1e-3;        ///< [rad] convergence band of each joint error, finite, >= 0
   double chatter_cutoff_hz = 15.0; ///< torque power above this frequency counts as chattering, > 0
+  /// [s] start of the steady-state window of the tool error (after the initial transient), >= 0
+  double steady_after = 2.0;
   /// Throws InputError "<source>: metrics.<field>: ..." for a value outside the ranges above.
   void validate(const std::string& source) const;
 };
@@ -41,6 +43,8 @@ struct Metrics {
   double duration = 0;  ///< [s] covered by the trace
   // tool-point position error e_p(t) = ||p_d - p|| [m]
   double tool_rms = 0, tool_mean = 0, tool_variance = 0, tool_max = 0;
+  /// RMS and max over samples at t >= options.steady_after (the whole run if it ended before)
+  double tool_steady_rms = 0, tool_steady_max = 0;
   // joint errors e = q_d - q [rad]
   Vec6 joint_rms = Vec6::Zero(), joint_max = Vec6::Zero();
   /// Earliest time after which the error stays inside the band until the end [s]; equals
