@@ -35,10 +35,12 @@ constexpr Controller kControllers[] = {{"ctc", "CTC", "#0072b2"},
 constexpr int kControllerCount = 3;
 
 /// Every kDecimate-th sample is drawn in the per-joint plots (10,001 rows at dt = 1 ms: still ~5
-/// samples per pixel column, so a chattering torque still shows as a band of its full amplitude;
-/// cairo is slow on full-rate chattering curves). The tool path and tool error: every 2nd sample.
+/// samples per pixel column; cairo is slow on full-rate chattering curves), every kPathDecimate-th
+/// in the tool path and tool error plots. Both must be odd: chattering at the sampling rate
+/// alternates sign every sample and must still show as a band of its full amplitude.
 constexpr int kDecimate = 5;
-constexpr int kPathDecimate = 2;
+constexpr int kPathDecimate = 3;
+static_assert(kDecimate % 2 == 1 && kPathDecimate % 2 == 1, "decimation must not alias chattering");
 
 /// Column (1-based) of `name` in the trace CSV files: the layout written by trace_csv().
 int trace_column(const std::string& name) {
@@ -85,26 +87,48 @@ std::string preamble(const std::string& what, const std::string& script_name) {
   return os.str();
 }
 
+/// Bars of one statistic from compare.csv: for each controller c, a bar at x = `x(c)` from the rows
+/// selected by `select(c)`, its value on top, and the status written up the bar when a run did
+/// not complete (diverged runs have short traces and their statistics are not comparable).
+template <class X, class Select>
+void bar_plot(std::ostringstream& os, X x, Select select, const std::string& column,
+              const char* value_format, bool titled) {
+  os << "plot ";
+  for (int c = 0; c < kControllerCount; ++c) {
+    const std::string value = "(" + select(c) + " ? column(\"" + column + "\") : NaN)";
+    const std::string failed =
+        "(" + select(c) + " && strcol(\"status\") ne 'completed' ? 0 : NaN)";
+    os << (c ? ", \\\n     " : "") << "cmp using " << x(c) << ':' << value << " with boxes lc rgb "
+       << gq(kControllers[c].colour) << " title " << (titled ? gq(kControllers[c].label) : "''")
+       << ", \\\n     cmp using " << x(c) << ':' << value << ":(sprintf('" << value_format
+       << "', column(\"" << column << "\"))) with labels offset 0,0.9 notitle"
+       << ", \\\n     cmp using " << x(c) << ':' << failed
+       << ":(strcol(\"status\")) with labels rotate by 90 left offset 0,0.6 notitle";
+  }
+  os << "\n";
+}
+
 /// `stats` figure (the paper's Figures 3b,c etc.): one panel per statistic, one bar per controller.
 void stats_figure(std::ostringstream& os, const std::string& experiment) {
   struct Stat {
     const char* column;
     const char* title;
+    const char* ylabel;
   };
-  const Stat stats[] = {{"tool_rms_mm", "RMS tool error [mm]"},
-                        {"tool_mean_mm", "mean tool error [mm]"},
-                        {"tool_variance_mm2", "variance of the tool error [mm^2]"},
-                        {"tool_max_mm", "maximum tool error [mm]"}};
+  const Stat stats[] = {{"tool_rms_mm", "RMS", "RMS tool error [mm]"},
+                        {"tool_mean_mm", "mean", "mean tool error [mm]"},
+                        {"tool_variance_mm2", "variance", "tool error variance [mm^2]"},
+                        {"tool_max_mm", "maximum", "maximum tool error [mm]"}};
   os << "\n# ---- tool error statistics from compare.csv ----\n"
      << "set output " << gq(experiment + "_stats.png") << "\n"
-     << "set multiplot layout 2,2 title " << gq(experiment + ": tool error statistics")
+     << "set multiplot layout 2,2 title " << gq(experiment + ": tool-point error statistics")
      << " noenhanced font ',14' margins 0.07,0.98,0.07,0.9 spacing 0.08,0.12\n"
      << "unset key\n"
      << "set style fill solid 0.85 border lc rgb 'black'\n"
      << "set boxwidth 0.6\n"
      << "set xrange [0.4:" << kControllerCount << ".6]\n"
      << "set yrange [0:*]\n"
-     << "set offsets 0, 0, graph 0.15, 0\n"
+     << "set offsets 0, 0, graph 0.12, 0\n"
      << "set grid noxtics ytics\n"
      << "set xtics (";
   for (int c = 0; c < kControllerCount; ++c)
@@ -112,20 +136,14 @@ void stats_figure(std::ostringstream& os, const std::string& experiment) {
   os << ")\n";
   for (const Stat& st : stats) {
     os << "set title " << gq(st.title) << "\n"
-       << "set ylabel " << gq(st.title) << "\n"
-       << "plot ";
-    for (int c = 0; c < kControllerCount; ++c) {
-      const std::string sel = "(strcol(\"experiment\") eq " + gq(experiment) +
-                              " && strcol(\"controller\") eq " + gq(kControllers[c].id) + ")";
-      const std::string value = "(" + sel + " ? column(\"" + st.column + "\") : NaN)";
-      os << (c ? ", \\\n     " : "") << "cmp using (" << c + 1 << "):" << value
-         << " with boxes lc rgb " << gq(kControllers[c].colour) << " notitle, \\\n     "
-         << "cmp using (" << c + 1 << "):" << value
-         << ":(strcol(\"status\") eq 'completed' ? sprintf('%.4g', column(\"" << st.column
-         << "\")) : sprintf(\"%.4g\\n(%s)\", column(\"" << st.column
-         << "\"), strcol(\"status\"))) with labels offset 0,1.2 notitle";
-    }
-    os << "\n";
+       << "set ylabel " << gq(st.ylabel) << "\n";
+    bar_plot(
+        os, [](int c) { return "(" + std::to_string(c + 1) + ")"; },
+        [&](int c) {
+          return "strcol(\"experiment\") eq " + gq(experiment) + " && strcol(\"controller\") eq " +
+                 gq(kControllers[c].id);
+        },
+        st.column, "%.4g", false);
   }
   os << "unset multiplot\n"
      << "set offsets 0, 0, 0, 0\n"
@@ -189,45 +207,92 @@ std::string experiment_script(const std::string& experiment, const std::vector<i
      << "set datafile nocolumnheaders\n";
 
   const std::string d = std::to_string(desired + 1);
-  auto curve = [&](int c, const std::string& block, const std::string& using_spec) {
-    return "$" + block + std::to_string(c + 1) + " using " + using_spec + " with lines lw 1.5 lc rgb " +
-           gq(kControllers[c].colour) + " title " + gq(kControllers[c].label);
+  // Legends are built from keyentry lines, so that they list desired, CTC, SMC-ERL, SMC-IERL in
+  // that order whatever order the curves are drawn in; the curves themselves are untitled.
+  const std::string sep = ", \\\n     ";
+  auto legend = [&](bool with_desired) {  // ends with `sep`
+    std::string s;
+    if (with_desired) s += "keyentry with lines dt 2 lw 2 lc rgb 'black' title 'desired'" + sep;
+    for (int c : present)
+      s += "keyentry with lines lw 2 lc rgb " + gq(kControllers[c].colour) + " title " +
+           gq(kControllers[c].label) + sep;
+    return s;
   };
-  const std::string desired_style = " with lines dt 2 lw 2.5 lc rgb 'black' title 'desired'";
+  auto curve = [&](int c, const std::string& block, const std::string& using_spec) {
+    return "$" + block + std::to_string(c + 1) + " using " + using_spec +
+           " with lines lw 1.5 lc rgb " + gq(kControllers[c].colour) + " notitle";
+  };
+  // the desired curve is drawn last, dashed, so that it stays visible on top of good tracking
+  auto desired_curve = [&](const std::string& block, const std::string& using_spec) {
+    return "$" + block + d + " using " + using_spec + " with lines dt 2 lw 2 lc rgb 'black' notitle";
+  };
+  // one legend for a whole multiplot, in one row between the title and the panels
+  const std::string top_key =
+      "set key at screen 0.5,0.935 center center horizontal maxrows 1 maxcols 8 samplen 3 "
+      "box opaque";
+  // 2 x 3 panels with aligned axes (margins at fixed screen positions), joint j = 1..6
+  os << "\n# 2 x 3 panel geometry (screen coordinates)\n"
+     << "px0 = 0.065; px1 = 0.985; pgx = 0.075; py0 = 0.07; py1 = 0.875; pgy = 0.11\n"
+     << "pw = (px1 - px0 - 2*pgx) / 3.0; ph = (py1 - py0 - pgy) / 2.0\n";
+  const std::string panel_margins =
+      "set lmargin at screen px0 + ((j-1)%3)*(pw+pgx); set rmargin at screen px0 + ((j-1)%3)*(pw+pgx) + pw; "
+      "set tmargin at screen py1 - ((j-1)/3)*(ph+pgy); set bmargin at screen py1 - ((j-1)/3)*(ph+pgy) - ph";
+  // the legend of a multiplot: an empty full-page plot that only draws the key (a key of one
+  // panel would be wrapped to the panel's width)
+  auto figure_legend = [&](bool with_desired) {
+    std::string s = "set lmargin at screen 0; set rmargin at screen 1; set tmargin at screen 1; "
+                    "set bmargin at screen 0\n"
+                    "unset border; unset tics; unset grid; unset title; unset xlabel; unset ylabel\n"
+                    "set xrange [0:1]; set yrange [0:1]\n" +
+                    top_key + "\nplot " + legend(with_desired);
+    // (a plot of keyentries alone trips an assertion in gnuplot 5.4: add an empty curve)
+    return s + "NaN notitle\nunset key; set border; set tics; set grid; set autoscale\n"
+               "unset lmargin; unset rmargin; unset tmargin; unset bmargin\n";
+  };
 
-  // 1. tool path in the x-z plane: the whole path, and the first second (the transient from the
-  //    initial joint error onto the path)
+  // 1. tool path in the x-z plane: the whole run to scale, and the first second (the transient
+  //    from the initial joint error onto the path) enlarged
   os << "\n# ---- tool path in the x-z plane ----\n"
      << "set output " << gq(experiment + "_path.png") << "\n"
-     << "set multiplot layout 1,2 title " << gq(experiment + ": tool path in the x-z plane")
+     << "set multiplot title " << gq(experiment + ": tool path in the x-z plane")
      << " noenhanced font ',14'\n"
-     << "set size ratio -1\n"
      << "set xlabel 'x [mm]'\n"
      << "set ylabel 'z [mm]'\n"
-     << "set key top right box opaque\n"
-     << "set title 'whole run'\n"
-     << "plot $P" << d << " using 4:5" << desired_style;
+     << top_key << "\n"
+     << "set origin 0,0\n"
+     << "set size 0.56,0.9\n"
+     << "set size ratio -1\n"
+     << "set title 'whole run (to scale)'\n"
+     << "plot " << legend(true)
+     << "keyentry with points pt 7 ps 1.5 lc rgb 'black' title 'start'";
   for (int c : present) os << ", \\\n     " << curve(c, "P", "2:3");
-  os << ", \\\n     $P" << d
-     << " every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb 'black' title 'start'\n"
-     << "set title 'first second (t <= 1 s)'\n"
-     << "plot $P" << d << " using ($1 <= 1 ? $4 : NaN):5" << desired_style;
-  for (int c : present) os << ", \\\n     " << curve(c, "P", "($1 <= 1 ? $2 : NaN):3");
-  os << ", \\\n     $P" << d
-     << " every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb 'black' title 'start'\n"
+  os << ", \\\n     " << desired_curve("P", "4:5") << ", \\\n     $P" << d
+     << " every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb 'black' notitle\n"
+     << "unset key\n"
+     << "set origin 0.56,0\n"
+     << "set size 0.44,0.9\n"
+     << "set size noratio\n"
+     << "set title 'first second, t <= 1 s (not to scale)'\n"
+     << "plot ";
+  for (int c : present) os << curve(c, "P", "($1 <= 1 ? $2 : NaN):3") << ", \\\n     ";
+  os << desired_curve("P", "($1 <= 1 ? $4 : NaN):5") << ", \\\n     $P" << d
+     << " every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb 'black' notitle\n"
      << "unset multiplot\n"
+     << "set origin 0,0\n"
+     << "set size 1,1\n"
      << "set size noratio\n";
 
   // 2. tool error vs time, log scale
   os << "\n# ---- tool error vs time ----\n"
      << "set output " << gq(experiment + "_tool_error.png") << "\n"
-     << "set title " << gq(experiment + ": tool-point error ||p_d - p||") << " noenhanced font ',14'\n"
+     << "set title " << gq(experiment + ": tool-point error ||p_d - p||")
+     << " noenhanced font ',14'\n"
      << "set xlabel 't [s]'\n"
-     << "set ylabel 'tool error [mm]'\n"
+     << "set ylabel 'tool-point error [mm]'\n"
      << "set logscale y\n"
      << "set format y '10^{%T}'\n"
      << "set key top right box opaque\n"
-     << "plot ";
+     << "plot " << legend(false);
   for (std::size_t k = 0; k < present.size(); ++k)
     os << (k ? ", \\\n     " : "") << curve(present[k], "P", "1:($6 > 0 ? $6 : NaN)");
   os << "\n"
@@ -241,7 +306,7 @@ std::string experiment_script(const std::string& experiment, const std::vector<i
     const char* block;
     const char* ylabel;  // sprintf format with the joint number
     int first_column;    // column of joint 1 in the datablock
-    bool desired;        // also draw q_d (column 1 + j)
+    bool desired;        // also draw q_d (column 1 + j of $J)
   };
   const JointFigure joint_figures[] = {
       {"joints", "joint positions, desired and actual", "J", "q_%d [rad]", 8, true},
@@ -254,21 +319,21 @@ std::string experiment_script(const std::string& experiment, const std::vector<i
       std::stable_partition(order.begin(), order.end(), [](int c) { return c == 1; });
     os << "\n# ---- " << f.what << " ----\n"
        << "set output " << gq(experiment + "_" + f.kind + ".png") << "\n"
-       << "set multiplot layout 2,3 title " << gq(experiment + ": " + f.what)
-       << " noenhanced font ',14' margins 0.06,0.99,0.07,0.88 spacing 0.065,0.11\n"
+       << "set multiplot title " << gq(experiment + ": " + f.what) << " noenhanced font ',14'\n"
+       << "unset key\n"
        << "set xlabel 't [s]'\n"
        << "do for [j=1:6] {\n"
-       << "  if (j == 1) { set key at screen 0.5,0.925 center center horizontal maxrows 1 "
-          "width 2 box opaque } else { unset key }\n"
-       << "  set title sprintf('joint %d', j)\n"
+       << "  " << panel_margins << "\n"
+       << "  set title sprintf('joint %d', j) font ',12'\n"
        << "  set ylabel sprintf('" << f.ylabel << "', j)\n"
        << "  plot ";
-    if (f.desired) os << "$J" << d << " using 1:1+j" << desired_style << ", \\\n       ";
     for (std::size_t k = 0; k < order.size(); ++k)
       os << (k ? ", \\\n       " : "")
          << curve(order[k], f.block, "1:" + std::to_string(f.first_column - 1) + "+j");
+    if (f.desired) os << ", \\\n       " << desired_curve("J", "1:1+j");
     os << "\n"
        << "}\n"
+       << figure_legend(f.desired)
        << "unset multiplot\n";
   }
   return os.str();
@@ -292,25 +357,21 @@ std::string summary_script(const std::vector<std::string>& experiments) {
      << "set yrange [0:*]\n"
      << "set offsets 0, 0, graph 0.12, 0\n"
      << "set grid noxtics ytics\n"
-     << "set key outside top center horizontal\n"
+     << "set key outside top center horizontal samplen 2\n"
      << "set xtics noenhanced (";
   for (std::size_t k = 0; k < experiments.size(); ++k)
     os << (k ? ", " : "") << gq(experiments[k]) << ' ' << k + 1;
-  os << ")\n"
-     << "plot ";
-  for (int c = 0; c < kControllerCount; ++c) {
-    char x[96];
-    std::snprintf(x, sizeof x, "(ix(strcol(\"experiment\")) + %.4f)", (c - (kControllerCount - 1) / 2.0) * bw);
-    const std::string value =
-        std::string("(strcol(\"controller\") eq ") + gq(kControllers[c].id) + " ? column(\"tool_rms_mm\") : NaN)";
-    os << (c ? ", \\\n     " : "") << "cmp using " << x << ':' << value << " with boxes lc rgb "
-       << gq(kControllers[c].colour) << " title " << gq(kControllers[c].label) << ", \\\n     "
-       << "cmp using " << x << ':' << value
-       << ":(strcol(\"status\") eq 'completed' ? sprintf('%.2f', column(\"tool_rms_mm\")) : "
-          "sprintf(\"%.2f\\n(%s)\", column(\"tool_rms_mm\"), strcol(\"status\"))) "
-          "with labels offset 0,1.2 notitle";
-  }
-  os << "\n";
+  os << ")\n";
+  bar_plot(
+      os,
+      [&](int c) {
+        char x[96];
+        std::snprintf(x, sizeof x, "(ix(strcol(\"experiment\")) + %.4f)",
+                      (c - (kControllerCount - 1) / 2.0) * bw);
+        return std::string(x);
+      },
+      [](int c) { return "strcol(\"controller\") eq " + gq(kControllers[c].id); }, "tool_rms_mm",
+      "%.3g", true);
   return os.str();
 }
 
@@ -367,7 +428,7 @@ std::string make_compare_figures(const std::string& dir, const std::vector<std::
     for (const Job& job : jobs) {
       std::error_code ec;
       for (const std::string& png : job.pngs) fs::remove(fig_dir / png, ec);  // no stale figures
-      const std::string cmd = "cd " + sh(fig_dir.string()) + " && gnuplot " + sh(job.name + ".gp") +
+      const std::string cmd = "cd " + sh(fs::absolute(fig_dir).string()) + " && gnuplot " + sh(job.name + ".gp") +
                               " >>gnuplot.log 2>&1";
       const int rc = std::system(cmd.c_str());
       bool ok = rc == 0;

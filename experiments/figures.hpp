@@ -6,9 +6,11 @@
 namespace smctune::cli {
 
 /// Draws, for each experiment, the figures of the paper's Figures 3-14 from
-/// <dir>/traces/<experiment>_<controller>.csv and <dir>/compare.csv into <dir>/figures/.
-/// Returns a one-line note for the user (where the figures are, or why there are none: gnuplot
-/// missing or failing is reported, not fatal).
+/// <dir>/traces/<experiment>_<controller>.csv and <dir>/compare.csv into <dir>/figures/:
+/// <experiment>_{path,tool_error,joints,errors,torques,stats}.png, and summary.png (tool RMS error
+/// of every run). The gnuplot scripts stay there (<experiment>.gp, summary.gp; re-run them from that
+/// directory), gnuplot's messages go to gnuplot.log. Returns a one-line note for the user (where
+/// the figures are, or why there are none: gnuplot missing or failing is reported, not fatal).
 std::string make_compare_figures(const std::string& dir, const std::vector<std::string>& experiments);
 
 }  // namespace smctune::cli
