@@ -12,8 +12,11 @@ namespace {
 
 using namespace smctune;
 
-void run(benchmark::State& st, ControllerKind kind, const char* experiment) {
-  const PreparedExperiment px(load_experiment(experiment), experiment);
+void run(benchmark::State& st, ControllerKind kind, const char* experiment,
+         IntegratorMethod method = IntegratorMethod::rk4) {
+  Experiment e = load_experiment(experiment);
+  e.sim.integrator.method = method;
+  const PreparedExperiment px(e, experiment);
   const Gains gains = paper_gains(kind);
   Trace trace;
   double simulated = 0;
@@ -33,6 +36,10 @@ BENCHMARK_CAPTURE(run, ctc, ControllerKind::ctc, "circle-uniform")->Unit(benchma
 BENCHMARK_CAPTURE(run, smc_erl, ControllerKind::smc_erl, "circle-uniform")
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(run, smc_ierl, ControllerKind::smc_ierl, "circle-uniform")
+    ->Unit(benchmark::kMillisecond);
+// the integrator alternative: Dormand-Prince 5(4), rtol 1e-10, atol 1e-12, restarted every period
+BENCHMARK_CAPTURE(run, smc_ierl_adaptive, ControllerKind::smc_ierl, "circle-uniform",
+                  IntegratorMethod::adaptive)
     ->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {

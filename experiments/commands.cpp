@@ -177,11 +177,14 @@ int run_compare(const CompareArgs& args) {
   // table on stdout, CSV and JSON files
   std::ostringstream table, csv;
   csv << "experiment,controller,status,tool_rms_mm,tool_mean_mm,tool_variance_mm2,tool_max_mm,"
-         "convergence_time_s,torque_variation_Nm_per_s,hf_power_share,effort,saturation_time_s,"
-         "sliding_rms\n";
+         "tool_steady_rms_mm,convergence_time_s,torque_variation_Nm_per_s,hf_power_share,effort,"
+         "saturation_time_s,sliding_rms\n";
+  int w = 10;
+  for (const Run& r : runs) w = std::max(w, static_cast<int>(r.experiment.size()));
   char line[512];
-  std::snprintf(line, sizeof line, "%-18s %-9s %-9s %9s %9s %10s %9s %7s %10s %7s %10s %6s %9s\n",
-                "experiment", "control", "status", "rms[mm]", "mean[mm]", "var[mm2]", "max[mm]",
+  std::snprintf(line, sizeof line,
+                "%-*s %-8s %-9s %8s %8s %9s %8s %10s %7s %9s %6s %9s %6s %7s\n", w, "experiment",
+                "control", "status", "rms[mm]", "mean[mm]", "var[mm2]", "max[mm]", "steady[mm]",
                 "conv[s]", "TV[Nm/s]", "HF[%]", "effort", "sat[s]", "s_rms");
   table << line;
   json jruns = json::array();
@@ -189,15 +192,16 @@ int run_compare(const CompareArgs& args) {
     const Metrics& m = r.result.metrics;
     const char* status = to_string(r.result.status);
     std::snprintf(line, sizeof line,
-                  "%-18s %-9s %-9s %9.3f %9.3f %10.4f %9.3f %7.3f %10.1f %7.2f %10.1f %6.3f %9.4f\n",
-                  r.experiment.c_str(), to_string(r.gains.kind), status, 1e3 * m.tool_rms,
-                  1e3 * m.tool_mean, 1e6 * m.tool_variance, 1e3 * m.tool_max,
+                  "%-*s %-8s %-9s %8.3f %8.3f %9.4f %8.3f %10.4f %7.3f %9.1f %6.2f %9.1f %6.3f %7.4f\n",
+                  w, r.experiment.c_str(), to_string(r.gains.kind), status, 1e3 * m.tool_rms,
+                  1e3 * m.tool_mean, 1e6 * m.tool_variance, 1e3 * m.tool_max, 1e3 * m.tool_steady_rms,
                   m.tool_convergence_time, m.torque_variation_total, 100 * m.hf_power_share_total,
                   m.effort_total, m.saturation_time_any, m.sliding_rms_total);
     table << line;
     csv << r.experiment << ',' << to_string(r.gains.kind) << ',' << status << ','
         << fmt("%.6g", 1e3 * m.tool_rms) << ',' << fmt("%.6g", 1e3 * m.tool_mean) << ','
         << fmt("%.6g", 1e6 * m.tool_variance) << ',' << fmt("%.6g", 1e3 * m.tool_max) << ','
+        << fmt("%.6g", 1e3 * m.tool_steady_rms) << ','
         << fmt("%.6g", m.tool_convergence_time) << ',' << fmt("%.6g", m.torque_variation_total)
         << ',' << fmt("%.6g", m.hf_power_share_total) << ',' << fmt("%.6g", m.effort_total) << ','
         << fmt("%.6g", m.saturation_time_any) << ',' << fmt("%.6g", m.sliding_rms_total) << '\n';

@@ -32,6 +32,24 @@ struct CompareArgs {
 };
 int run_compare(const CompareArgs& args);
 
+struct OptimiseArgs {
+  std::string config = "default";  ///< job file, or the name of a shipped job (data/jobs/)
+  int threads = -1;                ///< -1: the job's setting; 0: all cores
+  long max_evaluations = 0;        ///< > 0: replaces every stage's budget
+  long long seed = -1;             ///< >= 0: stage i gets seed + i
+  std::string out_dir;             ///< empty: the job's
+  bool resume = false;
+  bool quiet = false;
+};
+int run_optimise(const OptimiseArgs& args);
+
+struct VerifyArgs {
+  std::string file;
+  double rel_tol = 1e-9;
+  int threads = 0;
+};
+int run_verify(const VerifyArgs& args);
+
 /// Reads a gains file: {"controller", "gains"} or a tuned-gains result holding such an object
 /// under "tuned".
 Gains load_gains(const std::string& path);

@@ -65,6 +65,31 @@ int main(int argc, char** argv) {
   cmp_cmd->add_option("--write-golden", cmp_args.golden_out,
                       "also write the regression golden file (only with the paper gains)");
 
+  OptimiseArgs opt_args;
+  CLI::App* opt_cmd = app.add_subcommand(
+      "optimise", "tune a controller's gains (a job file: space, scenarios, optimiser pipeline)");
+  opt_cmd->alias("optimize");
+  opt_cmd->add_option("config", opt_args.config,
+                      "job file, or a shipped job name (data/jobs/: default, quick)")
+      ->capture_default_str();
+  opt_cmd->add_option("-t,--threads", opt_args.threads, "threads (default: the job's; 0: all cores)")
+      ->check(CLI::Range(0, 1024));
+  opt_cmd->add_option("--max-evaluations", opt_args.max_evaluations,
+                      "replace every stage's evaluation budget")
+      ->check(CLI::PositiveNumber);
+  opt_cmd->add_option("--seed", opt_args.seed, "base seed: stage i gets seed + i")
+      ->check(CLI::NonNegativeNumber);
+  opt_cmd->add_option("-o,--out", opt_args.out_dir, "output directory (default: the job's)");
+  opt_cmd->add_flag("--resume", opt_args.resume, "continue from the job's checkpoint");
+  opt_cmd->add_flag("-q,--quiet", opt_args.quiet, "no progress line");
+
+  VerifyArgs ver_args;
+  CLI::App* ver_cmd = app.add_subcommand(
+      "verify", "rerun a tuned-gains result and check that its recorded costs and metrics reproduce");
+  ver_cmd->add_option("file", ver_args.file, "a .tuned.json written by optimise")->required();
+  ver_cmd->add_option("--rel-tol", ver_args.rel_tol, "relative tolerance")->capture_default_str();
+  ver_cmd->add_option("-t,--threads", ver_args.threads, "threads (0: all cores)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -82,6 +107,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand(sim_cmd)) return run_simulate(sim_args);
     if (app.got_subcommand(cmp_cmd)) return run_compare(cmp_args);
     if (app.got_subcommand(model_cmd)) return run_model(model_args);
+    if (app.got_subcommand(opt_cmd)) return run_optimise(opt_args);
+    if (app.got_subcommand(ver_cmd)) return run_verify(ver_args);
     std::fputs(app.help().c_str(), stdout);
   } catch (const smctune::InputError& e) {
     std::fprintf(stderr, "smctune: error: %s\n", e.what());

@@ -1,0 +1,234 @@
+// `optimise` and `verify`: running a tuning job from the terminal, and re-checking its result.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include <omp.h>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "smctune/json_io.hpp"
+#include "smctune/tuning.hpp"
+
+namespace smctune::cli {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+/// Prints progress to stderr at most every half second, and always for the first evaluation.
+class Progress {
+ public:
+  Progress(long budget, bool quiet) : budget_(budget), quiet_(quiet) {}
+  void update(const Evaluation& e, int stages, const char* algorithm) {
+    if (quiet_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (e.index > 1 && now - last_ < std::chrono::milliseconds(500)) return;
+    last_ = now;
+    const double rate = e.seconds > 0 ? e.index / e.seconds : 0;
+    const double left = rate > 0 ? std::max(0.0, (budget_ - e.index) / rate) : 0;
+    std::fprintf(stderr, "\r[%5ld/%ld] stage %d/%d %-11s best %.6g  now %.6g  %6.1f s  ~%.0f s left   ",
+                 e.index, budget_, e.stage + 1, stages, algorithm, e.best_cost, e.cost, e.seconds, left);
+    std::fflush(stderr);
+  }
+  void done() const {
+    if (!quiet_) std::fputc('\n', stderr);
+  }
+
+ private:
+  long budget_;
+  bool quiet_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+/// Before/after table of a job's tuning (and held-out) scenarios.
+std::string table(const CostBreakdown& before, const CostBreakdown& after, const char* title) {
+  std::ostringstream os;
+  std::size_t w = 8;
+  for (const ScenarioCost& c : before.scenarios) w = std::max(w, c.label.size());
+  char line[512];
+  std::snprintf(line, sizeof line, "%s\n%-*s %10s %10s %9s %9s %11s %11s %10s %10s\n", title,
+                static_cast<int>(w), "scenario", "cost", "cost", "rms[mm]", "rms[mm]", "steady[mm]",
+                "steady[mm]", "TV[Nm/s]", "TV[Nm/s]");
+  os << line;
+  std::snprintf(line, sizeof line, "%-*s %10s %10s %9s %9s %11s %11s %10s %10s\n", static_cast<int>(w), "",
+                "before", "after", "before", "after", "before", "after", "before", "after");
+  os << line;
+  for (std::size_t i = 0; i < before.scenarios.size(); ++i) {
+    const ScenarioCost &b = before.scenarios[i], &a = after.scenarios[i];
+    std::snprintf(line, sizeof line, "%-*s %10.4g %10.4g %9.3f %9.3f %11.4f %11.4f %10.1f %10.1f%s%s\n",
+                  static_cast<int>(w), b.label.c_str(), b.total, a.total, 1e3 * b.metrics.tool_rms,
+                  1e3 * a.metrics.tool_rms, 1e3 * b.metrics.tool_steady_rms,
+                  1e3 * a.metrics.tool_steady_rms, b.metrics.torque_variation_total,
+                  a.metrics.torque_variation_total,
+                  b.status == RunStatus::diverged ? "  (before: diverged)" : "",
+                  a.status == RunStatus::diverged ? "  (after: diverged)" : "");
+    os << line;
+  }
+  std::snprintf(line, sizeof line, "%-*s %10.4g %10.4g\n", static_cast<int>(w), "total", before.total,
+                after.total);
+  os << line;
+  return os.str();
+}
+
+std::string convergence_header(const GainsSpace& space) {
+  std::string h = "evaluation,stage,seconds,cost,best_cost";
+  for (const Parameter& p : space.space().parameters()) h += "," + p.name;
+  return h + "\n";
+}
+
+}  // namespace
+
+int run_optimise(const OptimiseArgs& args) {
+  const std::string path = resolve_data_file("jobs", args.config, "job");
+  JobConfig job = job_from_json(read_json_file(path), path);
+  if (args.threads >= 0) job.threads = args.threads;
+  if (args.max_evaluations > 0)
+    for (StageOptions& s : job.pipeline) s.max_evaluations = args.max_evaluations;
+  if (args.seed >= 0)
+    for (std::size_t i = 0; i < job.pipeline.size(); ++i)
+      job.pipeline[i].seed = static_cast<std::uint64_t>(args.seed) + i;
+  if (!args.out_dir.empty()) job.out_dir = args.out_dir;
+  const int threads = job.threads > 0 ? job.threads : omp_get_num_procs();
+  job.threads = threads;
+
+  const fs::path dir(job.out_dir);
+  const std::string result_file = (dir / (job.name + ".tuned.json")).string();
+  const std::string log_file = (dir / (job.name + ".convergence.csv")).string();
+  const std::string checkpoint_file = (dir / (job.name + ".checkpoint.json")).string();
+
+  JobHooks hooks;
+  std::string log;
+  if (args.resume) {
+    if (!fs::exists(checkpoint_file))
+      throw InputError(checkpoint_file + ": no checkpoint to resume from");
+    const json doc = read_json_file(checkpoint_file);
+    json recorded = doc.value("job", json()), now = to_json(job);
+    recorded.erase("threads");  // the thread count never changes a result
+    now.erase("threads");
+    if (recorded != now)
+      throw InputError(checkpoint_file + ": job: the checkpoint was written by a different job "
+                       "configuration (resume with the same file and flags)");
+    hooks.resume = checkpoint_from_json(doc.at("checkpoint"), checkpoint_file);
+    log = doc.value("log", std::string());
+    std::fprintf(stderr, "smctune: resuming %s at stage %d after %ld evaluations (best %.6g)\n",
+                 job.name.c_str(), hooks.resume->stage + 1, hooks.resume->evaluations,
+                 hooks.resume->best_cost);
+  }
+  if (log.empty()) log = convergence_header(job.space);
+
+  long budget = 0;
+  for (const StageOptions& s : job.pipeline) budget += s.max_evaluations;
+  Progress progress(budget, args.quiet);
+  hooks.stop = &g_stop;
+  hooks.on_evaluation = [&](const Evaluation& e, const Eigen::VectorXd& x) {
+    std::ostringstream row;
+    row.precision(12);
+    row << e.index << ',' << e.stage << ',' << e.seconds << ',' << e.cost << ',' << e.best_cost;
+    for (Eigen::Index i = 0; i < x.size(); ++i) row << ',' << x[i];
+    log += row.str() + "\n";
+    progress.update(e, static_cast<int>(job.pipeline.size()),
+                    to_string(job.pipeline[static_cast<std::size_t>(e.stage)].algorithm));
+  };
+  hooks.on_checkpoint = [&](const Checkpoint& c) {
+    const json doc = {{"job", to_json(job)}, {"checkpoint", to_json(c)}, {"log", log}};
+    write_file_atomic(checkpoint_file, doc.dump(1) + "\n");
+    write_file_atomic(log_file, log);
+  };
+
+  g_stop = false;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const JobOutcome outcome = run_job(job, hooks);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  progress.done();
+
+  write_file_atomic(log_file, log);
+  write_file_atomic(result_file, result_json(job, outcome, threads).dump(2) + "\n");
+  if (!outcome.interrupted) fs::remove(checkpoint_file);
+
+  std::cout << table(outcome.before, outcome.after, "tuning scenarios (start gains -> tuned gains)");
+  if (!job.cost.held_out.empty())
+    std::cout << '\n' << table(outcome.held_out_before, outcome.held_out_after,
+                               "held-out scenarios (not used for tuning)");
+  if (outcome.snapped)
+    std::cout << "\nexponents snapped to odd ratios: " << outcome.snapped_note << ", cost "
+              << fmt("%.4g", outcome.snapped_cost->total) << " (continuous "
+              << fmt("%.4g", outcome.after.total) << ")\n";
+  std::cout << "tuned gains: " << to_json(outcome.tuned).dump() << '\n';
+  std::fprintf(stderr, "smctune: %s%s: %ld evaluations in %.1f s on %d thread%s; wrote %s and %s\n",
+               job.name.c_str(), outcome.interrupted ? " (interrupted: best so far kept)" : "",
+               outcome.evaluations, outcome.total_seconds, threads, threads == 1 ? "" : "s",
+               result_file.c_str(), log_file.c_str());
+  return outcome.interrupted ? 130 : 0;
+}
+
+int run_verify(const VerifyArgs& args) {
+  const json doc = read_json_file(args.file);
+  const JsonReader r(doc, args.file);
+  for (const char* key : {"tuned", "start", "job", "cost"})
+    if (!r.has(key)) fail(args.file, key, "is required in a tuned-gains result", "nothing");
+  const json& jobj = doc.at("job");
+  const CostSpec spec = cost_spec_from_json(jobj.at("cost"), args.file, "job.cost");
+  const Gains tuned = gains_from_json(doc.at("tuned"), args.file + " (tuned)");
+  const Gains start = gains_from_json(doc.at("start"), args.file + " (start)");
+  const ScenarioSet set(spec.scenarios, spec.weights, spec.aggregation, args.file, args.threads);
+
+  int mismatches = 0;
+  auto compare = [&](const json& want, const json& got, const std::string& where, auto&& self) -> void {
+    if (want.is_object()) {
+      for (const auto& item : want.items())
+        if (got.contains(item.key())) self(item.value(), got.at(item.key()), where + "." + item.key(), self);
+        else {
+          std::printf("MISMATCH %s: missing\n", (where + "." + item.key()).c_str());
+          ++mismatches;
+        }
+    } else if (want.is_array()) {
+      for (std::size_t i = 0; i < want.size() && i < got.size(); ++i)
+        self(want[i], got[i], where + "[" + std::to_string(i) + "]", self);
+    } else if (want.is_number()) {
+      const double a = want.get<double>(), b = got.get<double>();
+      if (std::abs(a - b) > args.rel_tol * std::max(std::abs(a), std::abs(b)) + 1e-300) {
+        std::printf("MISMATCH %s: recorded %.17g, now %.17g\n", where.c_str(), a, b);
+        ++mismatches;
+      }
+    } else if (want != got) {
+      std::printf("MISMATCH %s: recorded %s, now %s\n", where.c_str(), want.dump().c_str(), got.dump().c_str());
+      ++mismatches;
+    }
+  };
+  compare(doc.at("cost").at("after"), to_json(set.evaluate(tuned)), "cost.after", compare);
+  compare(doc.at("cost").at("before"), to_json(set.evaluate(start)), "cost.before", compare);
+  if (doc.contains("held_out") && !spec.held_out.empty()) {
+    const ScenarioSet held(spec.held_out, spec.weights, spec.aggregation, args.file, args.threads);
+    compare(doc.at("held_out").at("after"), to_json(held.evaluate(tuned)), "held_out.after", compare);
+    compare(doc.at("held_out").at("before"), to_json(held.evaluate(start)), "held_out.before", compare);
+  }
+  if (mismatches) {
+    std::printf("verify: %d recorded value%s did not reproduce (relative tolerance %g)\n", mismatches,
+                mismatches == 1 ? "" : "s", args.rel_tol);
+    return 1;
+  }
+  std::printf("verify: %s reproduces: tuned cost %.10g, start cost %.10g on %zu scenarios\n",
+              args.file.c_str(), doc.at("cost").at("after").at("total").get<double>(),
+              doc.at("cost").at("before").at("total").get<double>(), set.size());
+  return 0;
+}
+
+}  // namespace smctune::cli
