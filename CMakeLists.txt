@@ -19,6 +19,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode nvecserial)
+find_package(NLopt 2.7 REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 # Shipped data (parameter sets, default gains, experiments) is found at run time in the source tree
 # when it exists (build tree use), otherwise in the install prefix.

@@ -1,12 +1,18 @@
 add_library(smctune_optim
   src/space.cpp
+  src/search.cpp
+  src/gains_space.cpp
+  src/cost.cpp
+  src/tuning.cpp
 )
 add_library(smctune::optim ALIAS smctune_optim)
 set_target_properties(smctune_optim PROPERTIES EXPORT_NAME optim OUTPUT_NAME smctune_optim)
 target_include_directories(smctune_optim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(smctune_optim PUBLIC smctune::core)
+target_link_libraries(smctune_optim
+  PUBLIC smctune::core OpenMP::OpenMP_CXX
+  PRIVATE NLopt::nlopt Ceres::ceres)
 smctune_warnings(smctune_optim)
 
 install(TARGETS smctune_optim EXPORT smctuneTargets

@@ -1,0 +1,96 @@
+#pragma once
+// The tuning objective: a weighted cost over a set of scenarios (experiment x disturbance seed x
+// plant variation), evaluated in parallel over scenarios with OpenMP and reduced in a fixed order,
+// so the number never depends on the thread count. docs/TUNING.md defines every term.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "smctune/simulate.hpp"
+
+namespace smctune {
+
+/// One closed-loop run of the scenario set: a shipped or file experiment with optional overrides.
+/// Overrides fix the random draws per scenario (common random numbers across candidates).
+struct ScenarioSpec {
+  std::string experiment;                       ///< name or file
+  std::optional<std::uint64_t> disturbance_seed;
+  std::optional<std::uint64_t> noise_seed;
+  std::optional<bool> disturbance;              ///< switch the disturbance on or off
+  std::optional<double> duration;               ///< [s] shorter horizons for quick jobs
+  std::optional<ModelSpec> plant;               ///< another plant (variation); controller model kept
+  std::string label() const;                    ///< e.g. "circle-disturbed/seed=2/plant=ur-official"
+};
+
+enum class Aggregation { mean, worst };
+
+/// Weights and normalising scales. Per scenario:
+///   tracking   = tool_rms / tracking_scale
+///   chattering = torque_variation_total / chattering_scale
+///   effort     = effort_total / (effort_scale * duration)
+///   saturation = saturation_time_any / duration
+///   divergence = diverged ? 1 + (duration - t_end) / duration : 0     (in [1, 2], earlier is worse)
+///   total      = sum of weight * term
+struct CostWeights {
+  double tracking = 1.0, chattering = 0.02, effort = 0.0, saturation = 1.0, divergence = 100.0;
+  double tracking_scale = 1e-3;     ///< [m]
+  double chattering_scale = 100.0;  ///< [N m / s]
+  double effort_scale = 1e3;        ///< [N^2 m^2]
+};
+
+struct CostSpec {
+  std::vector<ScenarioSpec> scenarios;
+  std::vector<ScenarioSpec> held_out;  ///< not used for tuning; evaluated after it
+  CostWeights weights;
+  Aggregation aggregation = Aggregation::mean;
+};
+CostSpec cost_spec_from_json(const nlohmann::json& node, const std::string& source,
+                             const std::string& prefix);
+nlohmann::json to_json(const CostSpec& spec);
+
+struct ScenarioCost {
+  std::string label;
+  double tracking = 0, chattering = 0, effort = 0, saturation = 0, divergence = 0, total = 0;
+  RunStatus status = RunStatus::completed;
+  double t_end = 0;
+  Metrics metrics;
+};
+
+struct CostBreakdown {
+  double total = 0;  ///< aggregated over scenarios
+  // weighted terms aggregated the same way (mean: means; worst: of the worst scenario)
+  double tracking = 0, chattering = 0, effort = 0, saturation = 0, divergence = 0;
+  std::vector<ScenarioCost> scenarios;  ///< in spec order
+};
+nlohmann::json to_json(const CostBreakdown& cost);
+
+/// Prepared scenarios (references built once) and the evaluation of gains on them.
+class ScenarioSet {
+ public:
+  /// `threads` <= 0 means all cores (omp_get_max_threads()).
+  ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeights& weights,
+              Aggregation aggregation, const std::string& source, int threads);
+  ~ScenarioSet();
+  ScenarioSet(ScenarioSet&&) noexcept;
+
+  std::size_t size() const;
+  int threads() const { return threads_; }
+  CostBreakdown evaluate(const Gains& gains) const;
+  /// Residuals r with sum r^2 = the mean-aggregated cost: sqrt(weight * term / N) per scenario and
+  /// term (5 per scenario).
+  int residual_count() const { return 5 * static_cast<int>(size()); }
+  void residuals(const CostBreakdown& cost, Eigen::VectorXd& r) const;
+
+ private:
+  struct Prepared;
+  std::vector<std::unique_ptr<Prepared>> scenarios_;
+  CostWeights weights_;
+  Aggregation aggregation_;
+  int threads_;
+};
+
+}  // namespace smctune

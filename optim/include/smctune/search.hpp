@@ -1,0 +1,94 @@
+#pragma once
+// Optimisers over the unit box [0,1]^n: NLopt global/local algorithms and Ceres least squares, one
+// stage at a time, with budgets, seeds, a best-so-far record, progress callbacks and a stop flag.
+// The objective knows nothing about robots: optim/cost.hpp builds one from a scenario set.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
+
+namespace smctune {
+
+/// What the optimisers minimise. `cost(u)` must be finite for every u (penalties, not NaN); u may
+/// lie slightly outside [0,1] when Ceres differentiates at a bound (the objective clamps).
+struct Objective {
+  int dim = 0;
+  std::function<double(const Eigen::VectorXd& u)> cost;
+  /// Least-squares form for Ceres: residuals r(u) with sum r_i^2 = cost(u). Optional.
+  int residual_count = 0;
+  std::function<void(const Eigen::VectorXd& u, Eigen::VectorXd& r)> residuals;
+};
+
+enum class Algorithm {
+  gn_esch,      ///< NLopt evolutionary strategy (global)
+  gn_isres,     ///< improved stochastic ranking evolution strategy (global)
+  gn_crs2_lm,   ///< controlled random search with local mutation (global)
+  gn_direct_l,  ///< DIRECT-L (global, deterministic)
+  gn_mlsl_lds,  ///< multi-level single linkage, low-discrepancy starts (global) + `local`
+  ln_bobyqa,    ///< local, derivative-free quadratic models
+  ln_sbplx,     ///< local, subplex
+  ceres,        ///< Ceres bounded least squares, numeric central differences
+};
+const char* to_string(Algorithm a);
+/// Throws InputError "<source>: <field>: unknown algorithm "x" (valid: gn_esch, ...)".
+Algorithm algorithm_from_string(const std::string& name, const std::string& source,
+                                const std::string& field);
+std::vector<std::string> algorithm_names();
+
+/// One stage of a search. Defaults are a reasonable global stage.
+struct StageOptions {
+  Algorithm algorithm = Algorithm::gn_esch;
+  Algorithm local = Algorithm::ln_bobyqa;  ///< the local optimiser of gn_mlsl_lds (always set)
+  long max_evaluations = 300;              ///< > 0: cost evaluations of this stage
+  double max_seconds = 0;                  ///< wall-clock budget of this stage, 0 = none, >= 0
+  std::uint64_t seed = 1;                  ///< NLopt's generator is reseeded with it per stage
+  int population = 0;                      ///< NLopt population (0 = NLopt's default)
+  double xtol_rel = 1e-6;                  ///< local algorithms: stop on a relative step in u
+  double ftol_rel = 1e-9;                  ///< local algorithms: stop on a relative cost change
+  int ceres_max_iterations = 20;           ///< ceres: trust-region iterations
+  double ceres_relative_step = 1e-3;       ///< ceres: central-difference step in u (relative)
+  void validate(const std::string& source, const std::string& prefix) const;
+};
+StageOptions stage_options_from_json(const nlohmann::json& node, const std::string& source,
+                                     const std::string& prefix);
+nlohmann::json to_json(const StageOptions& options);
+
+/// One cost evaluation, as seen by a monitor.
+struct Evaluation {
+  long index = 0;       ///< 1-based over the whole search (continues across stages)
+  int stage = 0;        ///< 0-based stage index
+  double seconds = 0;   ///< since the search started
+  double cost = 0;
+  double best_cost = 0; ///< best so far, this one included
+  Eigen::VectorXd u;
+};
+
+/// Observes a search and can stop it. `stop` is polled before every evaluation; when it is set the
+/// stage ends cleanly with `interrupted` and the best point so far.
+struct SearchMonitor {
+  std::function<void(const Evaluation&)> on_evaluation;  ///< may be empty
+  const std::atomic<bool>* stop = nullptr;
+  long evaluations_before = 0;  ///< evaluations of earlier stages (for indices and resumes)
+  double seconds_before = 0;
+};
+
+struct StageResult {
+  Eigen::VectorXd best_u;
+  double best_cost = 0;
+  long evaluations = 0;
+  double seconds = 0;
+  bool interrupted = false;
+  std::string termination;  ///< NLopt result code or Ceres termination, in words
+};
+
+/// Runs one stage from `start` (in [0,1]^n; the start is evaluated first and counts), returning the
+/// best point seen. Never throws for a normal stop (budget, tolerance, interruption, NLopt's
+/// roundoff-limited); throws InputError for an impossible request (ceres without residuals).
+StageResult run_stage(const Objective& objective, const StageOptions& options,
+                      const Eigen::VectorXd& start, SearchMonitor& monitor);
+
+}  // namespace smctune

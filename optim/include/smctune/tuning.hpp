@@ -1,0 +1,77 @@
+#pragma once
+// A tuning job: a gains space, a scenario cost and a pipeline of optimiser stages (e.g. a global
+// NLopt stage, then Ceres from its best point), with checkpoints, resumption and held-out scenarios.
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/cost.hpp"
+#include "smctune/gains_space.hpp"
+#include "smctune/search.hpp"
+
+namespace smctune {
+
+struct JobConfig {
+  std::string name = "job";
+  GainsSpace space;           ///< controller, tuned gains and bounds; its base gains = the start
+  CostSpec cost;
+  std::vector<StageOptions> pipeline;
+  int threads = 0;            ///< <= 0: all cores
+  long checkpoint_every = 20; ///< evaluations between checkpoints, > 0
+  int snap_max_odd = 15;      ///< largest odd numerator/denominator of the snapped exponents
+  std::string out_dir = "results/optimise";
+};
+/// Strict: unknown keys, bad algorithms, inverted bounds and non-positive budgets are InputErrors
+/// naming the field. docs/TUNING.md documents every key.
+JobConfig job_from_json(const nlohmann::json& doc, const std::string& source);
+nlohmann::json to_json(const JobConfig& job);
+
+/// Where a job stands: enough to resume it after a kill.
+struct Checkpoint {
+  int stage = 0;               ///< the stage running (or next to run)
+  long stage_evaluations = 0;  ///< evaluations already spent in that stage
+  long evaluations = 0;        ///< in all
+  double seconds = 0;
+  Eigen::VectorXd best_u;      ///< best point so far (unit coordinates)
+  double best_cost = 0;
+  std::vector<nlohmann::json> stages_done;  ///< summaries of the finished stages
+};
+nlohmann::json to_json(const Checkpoint& c);
+Checkpoint checkpoint_from_json(const nlohmann::json& node, const std::string& source);
+
+struct JobHooks {
+  std::function<void(const Evaluation&, const Eigen::VectorXd& x)> on_evaluation;  ///< x physical
+  std::function<void(const Checkpoint&)> on_checkpoint;
+  const std::atomic<bool>* stop = nullptr;
+  std::optional<Checkpoint> resume;
+};
+
+struct JobOutcome {
+  Gains start, tuned;
+  Eigen::VectorXd best_x;
+  CostBreakdown before, after;                    ///< tuning scenarios: start gains, tuned gains
+  CostBreakdown held_out_before, held_out_after;  ///< empty when there are none
+  std::optional<Gains> snapped;                   ///< exponents snapped to odd ratios (SMC-IERL)
+  std::optional<CostBreakdown> snapped_cost;
+  std::string snapped_note;                       ///< e.g. "m/p = 9/7, k/l = 5/7"
+  std::vector<nlohmann::json> stages;
+  long evaluations = 0;
+  double search_seconds = 0, total_seconds = 0;
+  bool interrupted = false;
+};
+
+/// Runs the whole job. Stops cleanly (interrupted = true, best so far kept) when *hooks.stop is set.
+JobOutcome run_job(const JobConfig& job, JobHooks& hooks);
+
+/// The tuned-gains result file: gains, space, cost breakdowns, per-scenario metrics before/after,
+/// held-out results, optimiser settings, seeds, threads, versions, commit and timings.
+nlohmann::json result_json(const JobConfig& job, const JobOutcome& outcome, int threads);
+
+/// Library versions of the optimisers (NLopt, Ceres), added to provenance records.
+nlohmann::json optimiser_versions();
+
+}  // namespace smctune

@@ -1,0 +1,247 @@
+#include "smctune/cost.hpp"
+
+#include <cmath>
+
+#include <omp.h>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/json_io.hpp"
+
+namespace smctune {
+
+using nlohmann::json;
+
+std::string ScenarioSpec::label() const {
+  std::string s = experiment;
+  if (disturbance) s += *disturbance ? "/disturbed" : "/undisturbed";
+  if (disturbance_seed) s += "/seed=" + std::to_string(*disturbance_seed);
+  if (noise_seed) s += "/noise=" + std::to_string(*noise_seed);
+  if (duration) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "/T=%gs", *duration);
+    s += buf;
+  }
+  if (plant) {
+    s += "/plant=" + plant->params;
+    if (plant->mass_scale != 1) s += "*" + std::to_string(plant->mass_scale).substr(0, 5);
+    if (plant->payload) s += "+payload";
+    if (plant->armature) s += "+armature";
+  }
+  return s;
+}
+
+namespace {
+
+ScenarioSpec scenario_from_json(const json& node, const std::string& source, const std::string& prefix) {
+  const JsonReader r(node, source, prefix);
+  r.allow_keys({"experiment", "disturbance_seed", "noise_seed", "disturbance", "duration", "plant"});
+  ScenarioSpec s;
+  s.experiment = r.get_string("experiment");
+  auto seed = [&](const char* key) -> std::optional<std::uint64_t> {
+    if (!r.has(key)) return std::nullopt;
+    const long long v = r.get_integer(key);
+    if (v < 0) fail(source, r.field(key), "must be >= 0", static_cast<double>(v));
+    return static_cast<std::uint64_t>(v);
+  };
+  s.disturbance_seed = seed("disturbance_seed");
+  s.noise_seed = seed("noise_seed");
+  if (r.has("disturbance")) s.disturbance = r.get_bool("disturbance", false);
+  if (r.has("duration")) {
+    s.duration = r.get_number("duration");
+    if (!(*s.duration > 0)) fail(source, r.field("duration"), "must be > 0", *s.duration);
+  }
+  if (r.has("plant")) {
+    const JsonReader p = r.object("plant");
+    p.allow_keys({"params", "mass_scale", "payload", "armature"});
+    ModelSpec m;
+    m.params = p.get_string("params", m.params);
+    m.mass_scale = p.get_number("mass_scale", m.mass_scale);
+    if (p.has("payload")) {
+      const JsonReader pl = p.object("payload");
+      pl.allow_keys({"mass", "com"});
+      m.payload = Payload{pl.get_number("mass"), pl.get_vec<3>("com")};
+    }
+    if (p.has("armature")) m.armature = p.get_joint_values("armature", Vec6::Zero());
+    s.plant = m;
+  }
+  return s;
+}
+
+json scenario_json(const ScenarioSpec& s) {
+  json j = {{"experiment", s.experiment}};
+  if (s.disturbance_seed) j["disturbance_seed"] = *s.disturbance_seed;
+  if (s.noise_seed) j["noise_seed"] = *s.noise_seed;
+  if (s.disturbance) j["disturbance"] = *s.disturbance;
+  if (s.duration) j["duration"] = *s.duration;
+  if (s.plant) {
+    json p = {{"params", s.plant->params}, {"mass_scale", s.plant->mass_scale}};
+    if (s.plant->payload)
+      p["payload"] = {{"mass", s.plant->payload->mass},
+                      {"com", {s.plant->payload->com.x(), s.plant->payload->com.y(), s.plant->payload->com.z()}}};
+    if (s.plant->armature)
+      p["armature"] = std::vector<double>(s.plant->armature->data(), s.plant->armature->data() + kDof);
+    j["plant"] = p;
+  }
+  return j;
+}
+
+std::vector<ScenarioSpec> scenarios_from_json(const JsonReader& r, const char* key, bool required) {
+  std::vector<ScenarioSpec> out;
+  if (!r.has(key)) {
+    if (required) r.array(key);  // throws "is required"
+    return out;
+  }
+  const json& a = r.array(key);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    out.push_back(scenario_from_json(a[i], r.source(), r.field(key) + "[" + std::to_string(i) + "]"));
+  if (required && out.empty()) fail(r.source(), r.field(key), "must list at least one scenario", "[]");
+  return out;
+}
+
+}  // namespace
+
+CostSpec cost_spec_from_json(const json& node, const std::string& source, const std::string& prefix) {
+  const JsonReader r(node, source, prefix);
+  r.allow_keys({"scenarios", "held_out", "weights", "aggregation"});
+  CostSpec c;
+  c.scenarios = scenarios_from_json(r, "scenarios", true);
+  c.held_out = scenarios_from_json(r, "held_out", false);
+  if (r.has("weights")) {
+    const JsonReader w = r.object("weights");
+    w.allow_keys({"tracking", "chattering", "effort", "saturation", "divergence", "tracking_scale",
+                  "chattering_scale", "effort_scale"});
+    CostWeights& cw = c.weights;
+    const std::pair<const char*, double*> fields[] = {
+        {"tracking", &cw.tracking},       {"chattering", &cw.chattering},
+        {"effort", &cw.effort},           {"saturation", &cw.saturation},
+        {"divergence", &cw.divergence},   {"tracking_scale", &cw.tracking_scale},
+        {"chattering_scale", &cw.chattering_scale}, {"effort_scale", &cw.effort_scale}};
+    for (const auto& [key, ptr] : fields) {
+      *ptr = w.get_number(key, *ptr);
+      const bool scale = std::string(key).find("scale") != std::string::npos;
+      if (scale ? !(*ptr > 0) : !(*ptr >= 0))
+        fail(source, w.field(key), scale ? "must be > 0" : "must be >= 0", *ptr);
+    }
+  }
+  const std::string agg = r.get_string("aggregation", "mean");
+  if (agg == "mean") c.aggregation = Aggregation::mean;
+  else if (agg == "worst") c.aggregation = Aggregation::worst;
+  else fail(source, r.field("aggregation"), "must be \"mean\" or \"worst\"", "\"" + agg + "\"");
+  return c;
+}
+
+json to_json(const CostSpec& c) {
+  json sc = json::array(), ho = json::array();
+  for (const auto& s : c.scenarios) sc.push_back(scenario_json(s));
+  for (const auto& s : c.held_out) ho.push_back(scenario_json(s));
+  const CostWeights& w = c.weights;
+  return {{"scenarios", sc},
+          {"held_out", ho},
+          {"weights",
+           {{"tracking", w.tracking}, {"chattering", w.chattering}, {"effort", w.effort},
+            {"saturation", w.saturation}, {"divergence", w.divergence},
+            {"tracking_scale", w.tracking_scale}, {"chattering_scale", w.chattering_scale},
+            {"effort_scale", w.effort_scale}}},
+          {"aggregation", c.aggregation == Aggregation::worst ? "worst" : "mean"}};
+}
+
+json to_json(const CostBreakdown& c) {
+  json sc = json::array();
+  for (const ScenarioCost& s : c.scenarios)
+    sc.push_back({{"scenario", s.label}, {"total", s.total}, {"tracking", s.tracking},
+                  {"chattering", s.chattering}, {"effort", s.effort}, {"saturation", s.saturation},
+                  {"divergence", s.divergence}, {"status", to_string(s.status)}, {"t_end", s.t_end},
+                  {"metrics", to_json(s.metrics)}});
+  return {{"total", c.total},           {"tracking", c.tracking},   {"chattering", c.chattering},
+          {"effort", c.effort},         {"saturation", c.saturation}, {"divergence", c.divergence},
+          {"scenarios", sc}};
+}
+
+// ---- evaluation -------------------------------------------------------------------------------
+
+struct ScenarioSet::Prepared {
+  std::string label;
+  PreparedExperiment px;
+  Prepared(std::string l, Experiment e, const std::string& source)
+      : label(std::move(l)), px(std::move(e), source) {}
+};
+
+ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeights& weights,
+                         Aggregation aggregation, const std::string& source, int threads)
+    : weights_(weights), aggregation_(aggregation),
+      threads_(threads > 0 ? threads : omp_get_max_threads()) {
+  for (const ScenarioSpec& s : specs) {
+    Experiment e = load_experiment(s.experiment);
+    if (s.disturbance_seed) e.disturbance.seed = *s.disturbance_seed;
+    if (s.noise_seed) e.reference.path.noise_seed = *s.noise_seed;
+    if (s.disturbance) e.disturbance.enabled = *s.disturbance;
+    if (s.duration) e.reference.duration = *s.duration;
+    if (s.plant) e.plant = *s.plant;
+    scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), source + " (" + s.label() + ")"));
+  }
+}
+
+ScenarioSet::~ScenarioSet() = default;
+ScenarioSet::ScenarioSet(ScenarioSet&&) noexcept = default;
+
+std::size_t ScenarioSet::size() const { return scenarios_.size(); }
+
+CostBreakdown ScenarioSet::evaluate(const Gains& gains) const {
+  const int n = static_cast<int>(scenarios_.size());
+  CostBreakdown out;
+  out.scenarios.resize(n);
+  // One run per scenario, in parallel; each thread reuses its own trace buffers. Results land at
+  // their scenario's index and are reduced below in index order: thread-count independent.
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
+  for (int i = 0; i < n; ++i) {
+    thread_local Trace trace;
+    const PreparedExperiment& px = scenarios_[i]->px;
+    const SimResult r = simulate(px, gains, trace);
+    ScenarioCost& c = out.scenarios[i];
+    const CostWeights& w = weights_;
+    const double T = px.reference.t.back();
+    c.label = scenarios_[i]->label;
+    c.status = r.status;
+    c.t_end = r.t_end;
+    c.metrics = r.metrics;
+    c.tracking = w.tracking * r.metrics.tool_rms / w.tracking_scale;
+    c.chattering = w.chattering * r.metrics.torque_variation_total / w.chattering_scale;
+    c.effort = w.effort * r.metrics.effort_total / (w.effort_scale * T);
+    c.saturation = w.saturation * r.metrics.saturation_time_any / T;
+    c.divergence = r.status == RunStatus::diverged ? w.divergence * (1 + (T - r.t_end) / T) : 0.0;
+    c.total = c.tracking + c.chattering + c.effort + c.saturation + c.divergence;
+  }
+  if (aggregation_ == Aggregation::worst) {
+    const ScenarioCost* worst = &out.scenarios[0];
+    for (const ScenarioCost& c : out.scenarios)
+      if (c.total > worst->total) worst = &c;
+    out.total = worst->total;
+    out.tracking = worst->tracking;
+    out.chattering = worst->chattering;
+    out.effort = worst->effort;
+    out.saturation = worst->saturation;
+    out.divergence = worst->divergence;
+  } else {
+    for (const ScenarioCost& c : out.scenarios) {
+      out.total += c.total / n;
+      out.tracking += c.tracking / n;
+      out.chattering += c.chattering / n;
+      out.effort += c.effort / n;
+      out.saturation += c.saturation / n;
+      out.divergence += c.divergence / n;
+    }
+  }
+  return out;
+}
+
+void ScenarioSet::residuals(const CostBreakdown& cost, Eigen::VectorXd& r) const {
+  const double n = static_cast<double>(cost.scenarios.size());
+  r.resize(residual_count());
+  int k = 0;
+  for (const ScenarioCost& c : cost.scenarios)
+    for (double term : {c.tracking, c.chattering, c.effort, c.saturation, c.divergence})
+      r[k++] = std::sqrt(term / n);
+}
+
+}  // namespace smctune

@@ -1,0 +1,243 @@
+#include "smctune/tuning.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <ceres/version.h>
+#include <nlopt.hpp>
+
+#include "smctune/json_io.hpp"
+#include "smctune/provenance.hpp"
+
+namespace smctune {
+
+using nlohmann::json;
+
+namespace {
+
+json vec_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+Eigen::VectorXd clamp_unit(const Eigen::VectorXd& u) { return u.cwiseMax(0.0).cwiseMin(1.0); }
+
+}  // namespace
+
+JobConfig job_from_json(const json& doc, const std::string& source) {
+  const JsonReader r(doc, source);
+  r.allow_keys({"name", "controller", "start", "space", "cost", "pipeline", "threads",
+                "checkpoint_every", "snap_max_odd", "out_dir", "note"});
+  JobConfig j;
+  j.name = r.get_string("name", j.name);
+  const ControllerKind kind =
+      controller_kind_from_string(r.get_string("controller", "smc-ierl"), source, "controller");
+  Gains start = paper_gains(kind);
+  const std::string start_name = r.get_string("start", "paper");
+  if (start_name != "paper") {
+    const json g = read_json_file(start_name);
+    start = gains_from_json(g.contains("tuned") ? g.at("tuned") : g, start_name);
+    if (start.kind != kind)
+      fail(source, "start", "gains are for another controller (" + std::string(to_string(start.kind)) + ")",
+           "\"" + start_name + "\"");
+  }
+  j.space = gains_space_from_json(r.has("space") ? r.node().at("space") : json::object(), kind, start,
+                                  source, "space");
+  j.cost = cost_spec_from_json(r.node().contains("cost") ? r.node().at("cost") : json(), source, "cost");
+  const json& stages = r.array("pipeline");
+  if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
+  for (std::size_t i = 0; i < stages.size(); ++i)
+    j.pipeline.push_back(stage_options_from_json(stages[i], source, "pipeline[" + std::to_string(i) + "]"));
+  j.threads = static_cast<int>(r.get_integer("threads", j.threads));
+  if (j.threads < 0) fail(source, "threads", "must be >= 0 (0: all cores)", j.threads);
+  j.checkpoint_every = r.get_integer("checkpoint_every", j.checkpoint_every);
+  if (j.checkpoint_every <= 0) fail(source, "checkpoint_every", "must be > 0", static_cast<double>(j.checkpoint_every));
+  j.snap_max_odd = static_cast<int>(r.get_integer("snap_max_odd", j.snap_max_odd));
+  if (j.snap_max_odd < 3) fail(source, "snap_max_odd", "must be >= 3", j.snap_max_odd);
+  j.out_dir = r.get_string("out_dir", j.out_dir);
+  return j;
+}
+
+json to_json(const JobConfig& j) {
+  json stages = json::array();
+  for (const StageOptions& s : j.pipeline) stages.push_back(to_json(s));
+  json space = to_json(j.space);
+  return {{"name", j.name},
+          {"controller", to_string(j.space.kind())},
+          {"start_gains", to_json(j.space.base())},
+          {"space", space},
+          {"cost", to_json(j.cost)},
+          {"pipeline", stages},
+          {"threads", j.threads},
+          {"checkpoint_every", j.checkpoint_every},
+          {"snap_max_odd", j.snap_max_odd},
+          {"out_dir", j.out_dir}};
+}
+
+json to_json(const Checkpoint& c) {
+  return {{"stage", c.stage},          {"stage_evaluations", c.stage_evaluations},
+          {"evaluations", c.evaluations}, {"seconds", c.seconds},
+          {"best_u", vec_json(c.best_u)}, {"best_cost", c.best_cost},
+          {"stages_done", c.stages_done}};
+}
+
+Checkpoint checkpoint_from_json(const json& node, const std::string& source) {
+  const JsonReader r(node, source, "checkpoint");
+  r.allow_keys({"stage", "stage_evaluations", "evaluations", "seconds", "best_u", "best_cost", "stages_done"});
+  Checkpoint c;
+  c.stage = static_cast<int>(r.get_integer("stage"));
+  c.stage_evaluations = r.get_integer("stage_evaluations");
+  c.evaluations = r.get_integer("evaluations");
+  c.seconds = r.get_number("seconds");
+  const json& u = r.array("best_u");
+  c.best_u.resize(static_cast<Eigen::Index>(u.size()));
+  for (std::size_t i = 0; i < u.size(); ++i)
+    c.best_u[static_cast<Eigen::Index>(i)] = r.number_at(u[i], "checkpoint.best_u[" + std::to_string(i) + "]");
+  c.best_cost = r.get_number("best_cost");
+  for (const json& s : r.array("stages_done")) c.stages_done.push_back(s);
+  return c;
+}
+
+JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const GainsSpace& space = job.space;
+  const ScenarioSet set(job.cost.scenarios, job.cost.weights, job.cost.aggregation, job.name, job.threads);
+
+  Objective obj;
+  obj.dim = space.size();
+  obj.cost = [&](const Eigen::VectorXd& u) {
+    return set.evaluate(space.apply(space.space().from_unit(clamp_unit(u)))).total;
+  };
+  obj.residual_count = set.residual_count();
+  obj.residuals = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r) {
+    set.residuals(set.evaluate(space.apply(space.space().from_unit(clamp_unit(u)))), r);
+  };
+
+  JobOutcome out;
+  out.start = space.base();
+  out.before = set.evaluate(out.start);
+
+  Checkpoint cp;
+  cp.best_u = clamp_unit(space.space().to_unit(space.extract(out.start)));
+  cp.best_cost = out.before.total;
+  if (hooks.resume) {
+    cp = *hooks.resume;
+    if (cp.best_u.size() != space.size())
+      throw InputError("checkpoint: best_u has " + std::to_string(cp.best_u.size()) +
+                       " entries, the space has " + std::to_string(space.size()));
+  }
+  const double seconds_offset = cp.seconds;
+
+  for (int s = cp.stage; s < static_cast<int>(job.pipeline.size()); ++s) {
+    StageOptions opt = job.pipeline[s];
+    const long spent = s == cp.stage ? cp.stage_evaluations : 0;
+    if (spent > 0) {  // resumed mid-stage: continue with what is left, new draws (not a replay)
+      opt.max_evaluations = std::max(1L, opt.max_evaluations - spent);
+      opt.seed += static_cast<std::uint64_t>(spent);
+    }
+    cp.stage = s;
+    cp.stage_evaluations = spent;
+    SearchMonitor mon;
+    mon.stop = hooks.stop;
+    mon.evaluations_before = cp.evaluations;
+    mon.seconds_before = seconds_offset + since();
+    mon.on_evaluation = [&](const Evaluation& e) {
+      ++cp.stage_evaluations;
+      cp.evaluations = e.index;
+      cp.seconds = seconds_offset + since();
+      if (e.cost < cp.best_cost) {
+        cp.best_cost = e.cost;
+        cp.best_u = clamp_unit(e.u);
+      }
+      if (hooks.on_evaluation) hooks.on_evaluation(e, space.space().from_unit(clamp_unit(e.u)));
+      if (hooks.on_checkpoint && e.index % job.checkpoint_every == 0) hooks.on_checkpoint(cp);
+    };
+    const StageResult r = run_stage(obj, opt, cp.best_u, mon);
+    if (r.best_cost < cp.best_cost) {
+      cp.best_cost = r.best_cost;
+      cp.best_u = clamp_unit(r.best_u);
+    }
+    cp.stages_done.push_back({{"stage", s},
+                              {"algorithm", to_string(opt.algorithm)},
+                              {"evaluations", r.evaluations},
+                              {"seconds", r.seconds},
+                              {"best_cost", r.best_cost},
+                              {"termination", r.termination},
+                              {"interrupted", r.interrupted}});
+    if (r.interrupted) {
+      out.interrupted = true;
+      break;
+    }
+    cp.stage = s + 1;
+    cp.stage_evaluations = 0;
+    if (hooks.on_checkpoint) hooks.on_checkpoint(cp);
+  }
+  out.search_seconds = seconds_offset + since();
+  out.evaluations = cp.evaluations;
+  out.stages = cp.stages_done;
+  out.best_x = space.space().from_unit(cp.best_u);
+  out.tuned = space.apply(out.best_x);
+  out.after = set.evaluate(out.tuned);
+
+  if (space.kind() == ControllerKind::smc_ierl &&
+      (space.space().index_of("m_over_p") >= 0 || space.space().index_of("k_over_l") >= 0)) {
+    Gains g = out.tuned;
+    const OddRatio r1 = nearest_odd_ratio(g.smc_ierl.r1, true, job.snap_max_odd);
+    const OddRatio r2 = nearest_odd_ratio(g.smc_ierl.r2, false, job.snap_max_odd);
+    g.smc_ierl.r1 = r1.value();
+    g.smc_ierl.r2 = r2.value();
+    out.snapped = g;
+    out.snapped_cost = set.evaluate(g);
+    out.snapped_note = "m/p = " + std::to_string(r1.numerator) + "/" + std::to_string(r1.denominator) +
+                       ", k/l = " + std::to_string(r2.numerator) + "/" + std::to_string(r2.denominator);
+  }
+  if (!job.cost.held_out.empty()) {
+    const ScenarioSet held(job.cost.held_out, job.cost.weights, job.cost.aggregation,
+                           job.name + " (held out)", job.threads);
+    out.held_out_before = held.evaluate(out.start);
+    out.held_out_after = held.evaluate(out.tuned);
+  }
+  out.total_seconds = seconds_offset + since();
+  return out;
+}
+
+json optimiser_versions() {
+  return {{"nlopt", std::to_string(nlopt::version_major()) + "." + std::to_string(nlopt::version_minor()) +
+                        "." + std::to_string(nlopt::version_bugfix())},
+          {"ceres", CERES_VERSION_STRING}};
+}
+
+json result_json(const JobConfig& job, const JobOutcome& o, int threads) {
+  json prov = provenance();
+  const json versions = optimiser_versions();
+  prov["libraries"]["nlopt"] = versions.at("nlopt");
+  prov["libraries"]["ceres"] = versions.at("ceres");
+  json space_values = json::object();
+  for (int i = 0; i < job.space.size(); ++i)
+    space_values[job.space.space().parameters()[i].name] = o.best_x[i];
+  json out = {{"tuned", to_json(o.tuned)},
+              {"tuned_parameters", space_values},
+              {"start", to_json(o.start)},
+              {"interrupted", o.interrupted},
+              {"cost", {{"before", to_json(o.before)}, {"after", to_json(o.after)},
+                        {"improvement", o.before.total > 0 ? 1 - o.after.total / o.before.total : 0.0}}},
+              {"job", to_json(job)},
+              {"stages", o.stages},
+              {"evaluations", o.evaluations},
+              {"threads", threads},
+              {"timings", {{"search_seconds", o.search_seconds}, {"total_seconds", o.total_seconds}}},
+              {"provenance", prov}};
+  if (o.snapped) {
+    out["snapped"] = {{"gains", to_json(*o.snapped)}, {"note", o.snapped_note},
+                      {"cost", o.snapped_cost->total}, {"breakdown", to_json(*o.snapped_cost)}};
+  }
+  if (!job.cost.held_out.empty()) {
+    const double tuned_gap = o.held_out_after.total - o.after.total;
+    out["held_out"] = {{"before", to_json(o.held_out_before)},
+                       {"after", to_json(o.held_out_after)},
+                       {"generalisation_gap", tuned_gap},
+                       {"improvement",
+                        o.held_out_before.total > 0 ? 1 - o.held_out_after.total / o.held_out_before.total : 0.0}};
+  }
+  return out;
+}
+
+}  // namespace smctune

@@ -1,0 +1,489 @@
+// The stage optimisers on cheap synthetic objectives with known optima: every algorithm must find
+// them, and the bookkeeping (budget, monitor, stop flag, exceptions, seeds, options) must hold exactly.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/search.hpp"
+#include "smctune/types.hpp"
+
+namespace smctune {
+namespace {
+
+const double kPi = std::acos(-1.0);
+
+/// sum_i w_i (u_i - c_i)^2, minimum 0 at c = (0.3, 0.7, 0.55); residuals r_i = sqrt(w_i) (u_i - c_i).
+/// Counts its calls and records the smallest and largest coordinate it was asked about.
+struct Quadratic {
+  Eigen::Vector3d c{0.3, 0.7, 0.55};
+  Eigen::Vector3d w{1.0, 2.0, 0.5};
+  long calls = 0;
+  double lowest = 1, highest = 0;
+
+  void see(const Eigen::VectorXd& u) {
+    ++calls;
+    lowest = std::min(lowest, u.minCoeff());
+    highest = std::max(highest, u.maxCoeff());
+  }
+  Objective objective() {
+    Objective o;
+    o.dim = 3;
+    o.cost = [this](const Eigen::VectorXd& u) {
+      see(u);
+      return (w.array() * (u - c).array().square()).sum();
+    };
+    o.residual_count = 3;
+    o.residuals = [this](const Eigen::VectorXd& u, Eigen::VectorXd& r) {
+      see(u);
+      r = w.array().sqrt() * (u - c).array();
+    };
+    return o;
+  }
+};
+
+/// A 2-D Rastrigin bowl: z = 5 (u - c), f = sum z^2 + 10 (1 - cos 2 pi z). Global minimum 0 at
+/// c = (0.62, 0.37); about 25 local minima in the box, spaced 0.2 in u, the nearest ones at f ~ 1.
+struct Rastrigin {
+  Eigen::Vector2d c{0.62, 0.37};
+  Objective objective() const {
+    Objective o;
+    o.dim = 2;
+    o.cost = [c = c](const Eigen::VectorXd& u) {
+      double f = 0;
+      for (int i = 0; i < 2; ++i) {
+        const double z = 5 * (u[i] - c[i]);
+        f += z * z + 10 * (1 - std::cos(2 * kPi * z));
+      }
+      return f;
+    };
+    return o;
+  }
+};
+
+StageOptions options_for(Algorithm a, long budget, std::uint64_t seed = 7) {
+  StageOptions o;
+  o.algorithm = a;
+  o.max_evaluations = budget;
+  o.seed = seed;
+  return o;
+}
+
+StageResult run(const Objective& objective, const StageOptions& options, const Eigen::VectorXd& start) {
+  SearchMonitor monitor;
+  return run_stage(objective, options, start, monitor);
+}
+
+const std::vector<Algorithm> kAll = {Algorithm::gn_esch,     Algorithm::gn_isres,  Algorithm::gn_crs2_lm,
+                                     Algorithm::gn_direct_l, Algorithm::gn_mlsl_lds, Algorithm::ln_bobyqa,
+                                     Algorithm::ln_sbplx,    Algorithm::ceres};
+const std::vector<Algorithm> kGlobal = {Algorithm::gn_esch, Algorithm::gn_isres, Algorithm::gn_crs2_lm,
+                                        Algorithm::gn_direct_l, Algorithm::gn_mlsl_lds};
+
+// ---------------------------------------------------------------------------------------------------
+// Known optima
+
+struct QuadraticCase {
+  Algorithm algorithm;
+  long budget;
+  double tolerance;  ///< max |u - c| accepted
+};
+
+class EveryAlgorithm : public ::testing::TestWithParam<QuadraticCase> {};
+
+TEST_P(EveryAlgorithm, FindsTheMinimumOfAShiftedQuadratic) {
+  const QuadraticCase& k = GetParam();
+  Quadratic q;
+  const Eigen::Vector3d start(0.9, 0.1, 1.0);  // one coordinate on a bound: Ceres steps past it
+  const StageResult r = run(q.objective(), options_for(k.algorithm, k.budget), start);
+  SCOPED_TRACE(std::string(to_string(k.algorithm)) + ": " + r.termination);
+  EXPECT_LE((r.best_u - q.c).cwiseAbs().maxCoeff(), k.tolerance);
+  EXPECT_LE(r.best_cost, 3 * k.tolerance * k.tolerance);  // w <= 2 per coordinate
+  EXPECT_GE(r.evaluations, 2);
+  EXPECT_LE(r.evaluations, k.budget);
+  EXPECT_EQ(r.evaluations, q.calls);  // every objective call is counted, no more
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_FALSE(r.termination.empty());
+  EXPECT_GE(q.lowest, 0.0);  // the objective never sees a point outside the box
+  EXPECT_LE(q.highest, 1.0);
+}
+
+// Tolerances (margins over the worst of seeds 1-30, measured): the local methods converge to about
+// xtol_rel = 1e-6 (Ceres is exact on a linear residual, BOBYQA on a quadratic, and MLSL polishes with
+// BOBYQA); DIRECT-L subdivides boxes by thirds (worst 3e-8 here); CRS2 converges its population
+// (worst 2e-4 at 1000 evaluations); ESCH and ISRES only sample, and reach about 1e-2 (cost ~1e-4)
+// with 5000 evaluations (worst 1.1e-2 and 6.6e-3).
+INSTANTIATE_TEST_SUITE_P(
+    Search, EveryAlgorithm,
+    ::testing::Values(QuadraticCase{Algorithm::gn_esch, 5000, 3e-2},
+                      QuadraticCase{Algorithm::gn_isres, 5000, 2e-2},
+                      QuadraticCase{Algorithm::gn_crs2_lm, 2000, 1e-3},
+                      QuadraticCase{Algorithm::gn_direct_l, 2000, 1e-4},
+                      QuadraticCase{Algorithm::gn_mlsl_lds, 2000, 1e-5},
+                      QuadraticCase{Algorithm::ln_bobyqa, 500, 1e-5},
+                      QuadraticCase{Algorithm::ln_sbplx, 1000, 1e-4},
+                      QuadraticCase{Algorithm::ceres, 500, 1e-5}),
+    [](const ::testing::TestParamInfo<QuadraticCase>& p) { return std::string(to_string(p.param.algorithm)); });
+
+struct RastriginCase {
+  Algorithm algorithm;
+  long budget;
+  int population;  ///< 0: NLopt's default
+};
+
+class GlobalAlgorithm : public ::testing::TestWithParam<RastriginCase> {};
+
+TEST_P(GlobalAlgorithm, FindsTheGlobalMinimumOfARastriginBowl) {
+  const RastriginCase& k = GetParam();
+  const Rastrigin f;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {  // not one lucky seed
+    StageOptions o = options_for(k.algorithm, k.budget, seed);
+    o.population = k.population;
+    // Start in a wrong basin (f ~ 8 there), so that a local search alone would stay in it.
+    const StageResult r = run(f.objective(), o, Eigen::Vector2d(0.2, 0.77));
+    SCOPED_TRACE(std::string(to_string(k.algorithm)) + " seed " + std::to_string(seed) + ": " + r.termination);
+    // Basins are 0.2 wide: 0.02 is well inside the global one (next minima at f ~ 1).
+    EXPECT_LE((r.best_u - f.c).cwiseAbs().maxCoeff(), 0.02);
+    EXPECT_LT(r.best_cost, 0.9);
+    EXPECT_LE(r.evaluations, k.budget);
+  }
+}
+
+// Budgets and populations: with NLopt's default population CRS2 converged into a neighbouring basin
+// for 5 of 30 seeds, with 80 points for none; ESCH and ISRES need about 5000 evaluations to be in the
+// global basin for all 30 seeds (worst |u - c| 0.009 and 0.012); DIRECT-L and MLSL need far fewer.
+INSTANTIATE_TEST_SUITE_P(Search, GlobalAlgorithm,
+                         ::testing::Values(RastriginCase{Algorithm::gn_esch, 5000, 0},
+                                           RastriginCase{Algorithm::gn_isres, 5000, 0},
+                                           RastriginCase{Algorithm::gn_crs2_lm, 3000, 80},
+                                           RastriginCase{Algorithm::gn_direct_l, 1000, 0},
+                                           RastriginCase{Algorithm::gn_mlsl_lds, 1000, 0}),
+                         [](const ::testing::TestParamInfo<RastriginCase>& p) {
+                           return std::string(to_string(p.param.algorithm));
+                         });
+
+TEST(Search, ALocalAlgorithmStaysInTheBasinOfItsStart) {
+  // The control experiment for the Rastrigin test: it is really multimodal.
+  const Rastrigin f;
+  const StageResult r = run(f.objective(), options_for(Algorithm::ln_bobyqa, 3000), Eigen::Vector2d(0.2, 0.77));
+  EXPECT_GT(r.best_cost, 0.9);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Budget, monitor, stop flag, start, exceptions
+
+TEST(Search, TheEvaluationBudgetIsRespectedExactly) {
+  for (Algorithm a : kAll) {
+    const Rastrigin f;
+    Quadratic q;
+    const bool ls = a == Algorithm::ceres;
+    long calls = 0;
+    Objective o = ls ? q.objective() : f.objective();
+    const auto cost = o.cost;
+    o.cost = [&](const Eigen::VectorXd& u) { ++calls; return cost(u); };
+    const long budget = 23;
+    const StageResult r = run(o, options_for(a, budget), ls ? Eigen::VectorXd(Eigen::Vector3d(0.9, 0.1, 0.2))
+                                                             : Eigen::VectorXd(Eigen::Vector2d(0.2, 0.77)));
+    SCOPED_TRACE(std::string(to_string(a)) + ": " + r.termination);
+    EXPECT_LE(r.evaluations, budget);
+    EXPECT_EQ(r.evaluations, ls ? q.calls : calls);
+    if (a != Algorithm::ln_bobyqa && a != Algorithm::ln_sbplx && !ls) {
+      // the global methods use the whole budget, and say so
+      EXPECT_EQ(r.evaluations, budget);
+      EXPECT_EQ(r.termination, "maxeval reached");
+    }
+  }
+  // a budget of one is the start alone
+  const Rastrigin f;
+  const StageResult one = run(f.objective(), options_for(Algorithm::gn_crs2_lm, 1), Eigen::Vector2d(0.2, 0.77));
+  EXPECT_EQ(one.evaluations, 1);
+  EXPECT_EQ(one.best_u, Eigen::VectorXd(Eigen::Vector2d(0.2, 0.77)));
+}
+
+TEST(Search, MonitorIndicesContinueFromEarlierStages) {
+  for (Algorithm a : {Algorithm::gn_isres, Algorithm::gn_mlsl_lds, Algorithm::ln_sbplx, Algorithm::ceres}) {
+    Quadratic q;
+    std::vector<Evaluation> seen;
+    SearchMonitor m;
+    m.evaluations_before = 100;
+    m.seconds_before = 5.0;
+    m.on_evaluation = [&](const Evaluation& e) { seen.push_back(e); };
+    const StageResult r = run_stage(q.objective(), options_for(a, 200), Eigen::Vector3d(0.9, 0.1, 0.2), m);
+    SCOPED_TRACE(to_string(a));
+    ASSERT_EQ(static_cast<long>(seen.size()), r.evaluations);
+    double best = seen.front().cost;
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      EXPECT_EQ(seen[i].index, 101 + static_cast<long>(i));
+      EXPECT_GE(seen[i].seconds, 5.0);
+      if (i > 0) {
+        EXPECT_GE(seen[i].seconds, seen[i - 1].seconds);
+      }
+      best = std::min(best, seen[i].cost);
+      EXPECT_EQ(seen[i].best_cost, best);
+      EXPECT_EQ(seen[i].u.size(), 3);
+    }
+    EXPECT_EQ(seen.front().u, Eigen::VectorXd(Eigen::Vector3d(0.9, 0.1, 0.2)));  // the start comes first
+    EXPECT_EQ(r.best_cost, best);
+  }
+}
+
+TEST(Search, TheStopFlagEndsTheStageWithTheBestPointSoFar) {
+  for (Algorithm a : {Algorithm::gn_esch, Algorithm::gn_direct_l, Algorithm::gn_mlsl_lds, Algorithm::ln_bobyqa,
+                      Algorithm::ceres}) {
+    Quadratic q;
+    std::atomic<bool> stop{false};
+    const long k = 17;
+    double best = 1e300;
+    Eigen::VectorXd best_u;
+    SearchMonitor m;
+    m.stop = &stop;
+    m.on_evaluation = [&](const Evaluation& e) {
+      if (e.cost < best) {
+        best = e.cost;
+        best_u = e.u;
+      }
+      if (e.index == k) stop = true;
+    };
+    const StageResult r = run_stage(q.objective(), options_for(a, 1000), Eigen::Vector3d(0.9, 0.1, 0.2), m);
+    SCOPED_TRACE(std::string(to_string(a)) + ": " + r.termination);
+    EXPECT_TRUE(r.interrupted);
+    EXPECT_EQ(r.evaluations, k);
+    EXPECT_EQ(q.calls, k);
+    EXPECT_EQ(r.best_cost, best);
+    EXPECT_EQ(r.best_u, best_u);
+    EXPECT_EQ(r.termination, "forced stop");
+  }
+}
+
+TEST(Search, AStopRequestedBeforeTheStageEvaluatesNothing) {
+  Quadratic q;
+  std::atomic<bool> stop{true};
+  SearchMonitor m;
+  m.stop = &stop;
+  const StageResult r = run_stage(q.objective(), options_for(Algorithm::ln_bobyqa, 100), Eigen::Vector3d(0.9, 0.1, 0.2), m);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.evaluations, 0);
+  EXPECT_EQ(q.calls, 0);
+}
+
+TEST(Search, TheResultIsNeverWorseThanTheStart) {
+  // Start at the optimum itself (cost exactly 0); short stochastic stages must return it.
+  for (Algorithm a : kAll) {
+    Quadratic q;
+    const Eigen::VectorXd c = q.c;
+    const StageResult r = run(q.objective(), options_for(a, 12), c);
+    SCOPED_TRACE(to_string(a));
+    EXPECT_EQ(r.best_cost, 0.0);
+    EXPECT_EQ(r.best_u, c);
+  }
+}
+
+TEST(Search, AnExceptionOfTheObjectivePropagatesOutOfTheStage) {
+  for (Algorithm a : kAll) {
+    for (long fail_at : {1L, 6L}) {
+      Quadratic q;
+      Objective o = q.objective();
+      long calls = 0;
+      const auto cost = o.cost;
+      const auto residuals = o.residuals;
+      o.cost = [&](const Eigen::VectorXd& u) {
+        if (++calls == fail_at) throw std::runtime_error("simulation diverged");
+        return cost(u);
+      };
+      o.residuals = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r) {
+        if (++calls == fail_at) throw std::runtime_error("simulation diverged");
+        residuals(u, r);
+      };
+      SCOPED_TRACE(std::string(to_string(a)) + " failing at " + std::to_string(fail_at));
+      try {
+        run(o, options_for(a, 200), Eigen::Vector3d(0.9, 0.1, 0.2));
+        ADD_FAILURE() << "no exception";
+      } catch (const std::runtime_error& e) {
+        EXPECT_STREQ(e.what(), "simulation diverged");
+      }
+      EXPECT_EQ(calls, fail_at);  // nothing was evaluated after the failure
+    }
+  }
+}
+
+TEST(Search, AnExceptionOfTheMonitorPropagatesToo) {
+  Quadratic q;
+  SearchMonitor m;
+  m.on_evaluation = [](const Evaluation& e) {
+    if (e.index == 4) throw InputError("checkpoint.json: cannot write");
+  };
+  EXPECT_THROW(run_stage(q.objective(), options_for(Algorithm::gn_crs2_lm, 100), Eigen::Vector3d(0.5, 0.5, 0.5), m),
+               InputError);
+}
+
+TEST(Search, CeresWithoutResidualsIsAnInputError) {
+  const Rastrigin f;
+  try {
+    run(f.objective(), options_for(Algorithm::ceres, 100), Eigen::Vector2d(0.5, 0.5));
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ceres stage needs a least-squares objective"), std::string::npos);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Determinism
+
+struct Trajectory {
+  StageResult result;
+  std::vector<Eigen::VectorXd> points;
+};
+
+Trajectory trajectory(Algorithm a, std::uint64_t seed) {
+  Quadratic q;
+  Rastrigin f;
+  const bool ls = a == Algorithm::ceres;
+  Trajectory t;
+  SearchMonitor m;
+  m.on_evaluation = [&](const Evaluation& e) { t.points.push_back(e.u); };
+  StageOptions o = options_for(a, 400, seed);
+  t.result = ls ? run_stage(q.objective(), o, Eigen::Vector3d(0.9, 0.1, 0.2), m)
+                : run_stage(f.objective(), o, Eigen::Vector2d(0.2, 0.77), m);
+  return t;
+}
+
+TEST(Search, TheSameSeedGivesABitIdenticalStage) {
+  for (Algorithm a : {Algorithm::gn_esch, Algorithm::gn_isres, Algorithm::gn_crs2_lm, Algorithm::gn_mlsl_lds,
+                      Algorithm::ceres}) {
+    SCOPED_TRACE(to_string(a));
+    const Trajectory x = trajectory(a, 42);
+    trajectory(a, 3);  // a run in between must not leak generator state into the next
+    const Trajectory y = trajectory(a, 42);
+    EXPECT_EQ(x.result.best_u, y.result.best_u);
+    EXPECT_EQ(x.result.best_cost, y.result.best_cost);
+    EXPECT_EQ(x.result.evaluations, y.result.evaluations);
+    EXPECT_EQ(x.result.termination, y.result.termination);
+    EXPECT_TRUE(x.points == y.points);
+  }
+}
+
+TEST(Search, ADifferentSeedGivesADifferentTrajectory) {
+  for (Algorithm a : {Algorithm::gn_esch, Algorithm::gn_isres, Algorithm::gn_crs2_lm}) {
+    SCOPED_TRACE(to_string(a));
+    const Trajectory x = trajectory(a, 42);
+    const Trajectory y = trajectory(a, 43);
+    ASSERT_GE(x.points.size(), 2u);
+    ASSERT_GE(y.points.size(), 2u);
+    EXPECT_EQ(x.points[0], y.points[0]);  // both start at the start
+    EXPECT_FALSE(x.points == y.points);
+    EXPECT_NE(x.result.best_u, y.result.best_u);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Names, options, JSON
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no InputError)";
+}
+
+TEST(Search, AlgorithmNamesConvertBothWays) {
+  const std::vector<std::string> expected = {"gn_esch",     "gn_isres",  "gn_crs2_lm", "gn_direct_l",
+                                             "gn_mlsl_lds", "ln_bobyqa", "ln_sbplx",   "ceres"};
+  EXPECT_EQ(algorithm_names(), expected);
+  for (const std::string& name : expected)
+    EXPECT_EQ(to_string(algorithm_from_string(name, "f.json", "algorithm")), name);
+}
+
+TEST(Search, AnUnknownAlgorithmMessageListsTheValidNames) {
+  const std::string msg = message_of([] { algorithm_from_string("gn_cmaes", "f.json", "stages[1].algorithm"); });
+  EXPECT_NE(msg.find("f.json: stages[1].algorithm: unknown algorithm \"gn_cmaes\""), std::string::npos) << msg;
+  for (const std::string& name : algorithm_names()) EXPECT_NE(msg.find(name), std::string::npos) << name;
+}
+
+TEST(Search, DefaultStageOptionsAreValid) { EXPECT_NO_THROW(StageOptions{}.validate("f.json", "stage")); }
+
+TEST(Search, ValidationMessagesNameTheFieldAndValue) {
+  struct Bad {
+    std::function<void(StageOptions&)> spoil;
+    std::string field;
+  };
+  const std::vector<Bad> cases = {
+      {[](StageOptions& o) { o.max_evaluations = 0; }, "max_evaluations"},
+      {[](StageOptions& o) { o.max_seconds = -1; }, "max_seconds"},
+      {[](StageOptions& o) { o.population = -3; }, "population"},
+      {[](StageOptions& o) { o.xtol_rel = -1e-3; }, "xtol_rel"},
+      {[](StageOptions& o) { o.ftol_rel = std::nan(""); }, "ftol_rel"},
+      {[](StageOptions& o) { o.ceres_max_iterations = 0; }, "ceres_max_iterations"},
+      {[](StageOptions& o) { o.ceres_relative_step = 0.5; }, "ceres_relative_step"},
+      {[](StageOptions& o) { o.ceres_relative_step = 0; }, "ceres_relative_step"},
+      {[](StageOptions& o) { o.local = Algorithm::gn_esch; }, "local"},
+  };
+  for (const Bad& b : cases) {
+    StageOptions o;
+    b.spoil(o);
+    const std::string msg = message_of([&] { o.validate("f.json", "stages[2]"); });
+    EXPECT_EQ(msg.rfind("f.json: stages[2]." + b.field + ": ", 0), 0u) << msg;
+    EXPECT_NE(msg.find("(got "), std::string::npos) << msg;
+  }
+}
+
+TEST(Search, StageOptionsSurviveAJsonRoundTrip) {
+  StageOptions o;
+  o.algorithm = Algorithm::gn_mlsl_lds;
+  o.local = Algorithm::ln_sbplx;
+  o.max_evaluations = 1234;
+  o.max_seconds = 2.5;
+  o.seed = 18446744073709551557ULL;  // above 2^63: the whole unsigned range
+  o.population = 17;
+  o.xtol_rel = 3e-7;
+  o.ftol_rel = 4e-11;
+  o.ceres_max_iterations = 9;
+  o.ceres_relative_step = 0.01;
+  const nlohmann::json j = nlohmann::json::parse(to_json(o).dump());  // through text, as in a file
+  EXPECT_EQ(j.size(), 10u);
+  const StageOptions b = stage_options_from_json(j, "f.json", "stage");
+  EXPECT_EQ(b.algorithm, o.algorithm);
+  EXPECT_EQ(b.local, o.local);
+  EXPECT_EQ(b.max_evaluations, o.max_evaluations);
+  EXPECT_EQ(b.max_seconds, o.max_seconds);
+  EXPECT_EQ(b.seed, o.seed);
+  EXPECT_EQ(b.population, o.population);
+  EXPECT_EQ(b.xtol_rel, o.xtol_rel);
+  EXPECT_EQ(b.ftol_rel, o.ftol_rel);
+  EXPECT_EQ(b.ceres_max_iterations, o.ceres_max_iterations);
+  EXPECT_EQ(b.ceres_relative_step, o.ceres_relative_step);
+  EXPECT_EQ(to_json(b), j);
+}
+
+TEST(Search, StageOptionsFromJsonUseDefaultsAndRejectBadInput) {
+  const StageOptions d = stage_options_from_json(nlohmann::json{{"algorithm", "ceres"}}, "f.json", "s");
+  EXPECT_EQ(d.algorithm, Algorithm::ceres);
+  EXPECT_EQ(d.max_evaluations, StageOptions{}.max_evaluations);
+  EXPECT_EQ(d.seed, StageOptions{}.seed);
+
+  const auto msg = [](const char* text) {
+    return message_of([&] { stage_options_from_json(nlohmann::json::parse(text), "f.json", "stages[0]"); });
+  };
+  EXPECT_NE(msg(R"({"max_evaluations": 10})").find("stages[0].algorithm: is required"), std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "max_evals": 10})").find("stages[0].max_evals: unknown key"),
+            std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "seed": -1})").find("stages[0].seed: must be a non-negative"),
+            std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "seed": 1.5})").find("stages[0].seed"), std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "max_evaluations": 0})").find("stages[0].max_evaluations"),
+            std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "population": 1e10})").find("stages[0].population"),
+            std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "gn_mlsl_lds", "local": "ceres"})").find("stages[0].local"), std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "bobyqa"})").find("unknown algorithm \"bobyqa\""), std::string::npos);
+  EXPECT_NE(msg(R"([1, 2])").find("stages[0]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace smctune
