@@ -11,3 +11,7 @@ smctune_warnings(bench_dynamics)
 add_executable(bench_simulate bench_simulate.cpp)
 target_link_libraries(bench_simulate PRIVATE smctune::core benchmark::benchmark)
 smctune_warnings(bench_simulate)
+
+add_executable(bench_cost bench_cost.cpp)
+target_link_libraries(bench_cost PRIVATE smctune::optim benchmark::benchmark)
+smctune_warnings(bench_cost)

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -329,6 +331,61 @@ TEST(Search, CeresWithoutResidualsIsAnInputError) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("ceres stage needs a least-squares objective"), std::string::npos);
   }
+}
+
+TEST(Search, TheWallClockBudgetEndsTheStage) {
+  for (Algorithm a : {Algorithm::gn_crs2_lm, Algorithm::gn_mlsl_lds, Algorithm::ceres}) {
+    Quadratic q;
+    Objective o = q.objective();
+    const auto residuals = o.residuals;
+    const auto cost = o.cost;
+    const auto nap = [] { std::this_thread::sleep_for(std::chrono::milliseconds(1)); };
+    o.cost = [&](const Eigen::VectorXd& u) { nap(); return cost(u); };
+    o.residuals = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r) { nap(); residuals(u, r); };
+    StageOptions opt = options_for(a, 2000);
+    opt.max_seconds = 0.05;
+    opt.ceres_max_iterations = 1000000;
+    opt.xtol_rel = opt.ftol_rel = 0;  // only the clock can end it
+    const StageResult r = run(o, opt, Eigen::Vector3d(0.9, 0.1, 0.2));
+    SCOPED_TRACE(std::string(to_string(a)) + ": " + r.termination);
+    EXPECT_GE(r.seconds, 0.05);
+    EXPECT_LT(r.evaluations, 2000);  // 2000 naps would take 2 s
+    EXPECT_FALSE(r.interrupted);
+  }
+}
+
+TEST(Search, CeresDifferentiatesWithTheConfiguredRelativeStep) {
+  Quadratic q;
+  std::vector<Eigen::VectorXd> points;
+  SearchMonitor m;
+  m.on_evaluation = [&](const Evaluation& e) { points.push_back(e.u); };
+  StageOptions o = options_for(Algorithm::ceres, 100);
+  o.ceres_relative_step = 0.01;
+  const Eigen::Vector3d start(0.5, 0.4, 0.8);
+  run_stage(q.objective(), o, start, m);
+  // the start, then its central differences, coordinate by coordinate. Ceres works on v = u + 1,
+  // so the step is 0.01 |1 + start_j| in u (search.cpp: a step that does not vanish near u = 0)
+  ASSERT_GE(points.size(), 7u);
+  for (int j = 0; j < 3; ++j) {
+    for (int side = 0; side < 2; ++side) {
+      const Eigen::VectorXd d = points[1 + 2 * j + side] - start;
+      EXPECT_NEAR(std::abs(d[j]), 0.01 * (1 + start[j]), 1e-12) << j;
+      EXPECT_EQ(d.cwiseAbs().sum(), std::abs(d[j])) << j;
+    }
+  }
+}
+
+TEST(Search, MlslRunsTheConfiguredLocalOptimiser) {
+  const Rastrigin f;
+  std::vector<Eigen::VectorXd> by_local[2];
+  for (int i = 0; i < 2; ++i) {
+    StageOptions o = options_for(Algorithm::gn_mlsl_lds, 300);
+    o.local = i == 0 ? Algorithm::ln_bobyqa : Algorithm::ln_sbplx;
+    SearchMonitor m;
+    m.on_evaluation = [&](const Evaluation& e) { by_local[i].push_back(e.u); };
+    run_stage(f.objective(), o, Eigen::Vector2d(0.2, 0.77), m);
+  }
+  EXPECT_FALSE(by_local[0] == by_local[1]);
 }
 
 // ---------------------------------------------------------------------------------------------------

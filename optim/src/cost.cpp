@@ -171,8 +171,14 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
                          Aggregation aggregation, const std::string& source, int threads)
     : weights_(weights), aggregation_(aggregation),
       threads_(threads > 0 ? threads : omp_get_max_threads()) {
-  for (const ScenarioSpec& s : specs) {
-    Experiment e = load_experiment(s.experiment);
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const ScenarioSpec& s = specs[i];
+    Experiment e;
+    try {
+      e = load_experiment(s.experiment);
+    } catch (const InputError& err) {
+      throw InputError(source + ": scenario " + std::to_string(i) + ": " + err.what());
+    }
     if (s.disturbance_seed) e.disturbance.seed = *s.disturbance_seed;
     if (s.noise_seed) e.reference.path.noise_seed = *s.noise_seed;
     if (s.disturbance) e.disturbance.enabled = *s.disturbance;

@@ -192,6 +192,7 @@ class StageRun {
     }
     if (monitor_.on_evaluation) {
       eval_.index = monitor_.evaluations_before + count_;
+      eval_.stage = monitor_.stage;
       eval_.seconds = monitor_.seconds_before + elapsed();
       eval_.cost = cost;
       eval_.best_cost = best_cost_;
@@ -279,13 +280,22 @@ std::string run_nlopt(StageRun& run, const Objective& objective, const StageOpti
     run.rethrow_error();  // an exception of the objective wins over NLopt's own report of it
     throw;
   }
+  run.rethrow_error();
   return termination;
 }
 
+/// Ceres works on v = u + 1 in [1, 2]: its central-difference step is relative to |v|, so the
+/// shift makes it nearly uniform (1-2 x ceres_relative_step in u) instead of vanishing near u = 0.
+/// Coordinates Ceres has not moved map back to the start's exact values (no round-off from the
+/// shift), so unperturbed coordinates of a difference quotient are bit-identical to the start's.
 struct CeresResiduals {
   StageRun* run;
+  std::vector<double> u0, v0;
+  mutable std::vector<double> u;
   bool operator()(double const* const* parameters, double* residuals) const {
-    return run->residuals_at(parameters[0], residuals);
+    for (std::size_t i = 0; i < u.size(); ++i)
+      u[i] = parameters[0][i] == v0[i] ? u0[i] : parameters[0][i] - 1.0;
+    return run->residuals_at(u.data(), residuals);
   }
 };
 
@@ -305,19 +315,22 @@ std::string run_ceres(StageRun& run, const Objective& objective, const StageOpti
                       const Eigen::VectorXd& start) {
   const int n = objective.dim;
   std::vector<double> x(start.data(), start.data() + n);
+  for (double& v : x) v += 1.0;  // see CeresResiduals
 
   ceres::NumericDiffOptions diff;
   diff.relative_step_size = options.ceres_relative_step;
   auto* cost = new ceres::DynamicNumericDiffCostFunction<CeresResiduals, ceres::CENTRAL>(
-      new CeresResiduals{&run}, ceres::TAKE_OWNERSHIP, diff);
+      new CeresResiduals{&run, std::vector<double>(start.data(), start.data() + n), x,
+                         std::vector<double>(static_cast<std::size_t>(n))},
+      ceres::TAKE_OWNERSHIP, diff);
   cost->AddParameterBlock(n);
   cost->SetNumResiduals(objective.residual_count);
 
   ceres::Problem problem;  // owns `cost`
   problem.AddResidualBlock(cost, nullptr, x.data());
   for (int i = 0; i < n; ++i) {
-    problem.SetParameterLowerBound(x.data(), i, 0.0);
-    problem.SetParameterUpperBound(x.data(), i, 1.0);
+    problem.SetParameterLowerBound(x.data(), i, 1.0);
+    problem.SetParameterUpperBound(x.data(), i, 2.0);
   }
 
   CeresStopCallback stop(run);

@@ -26,6 +26,7 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   r.allow_keys({"name", "controller", "start", "space", "cost", "pipeline", "threads",
                 "checkpoint_every", "snap_max_odd", "out_dir", "note"});
   JobConfig j;
+  j.source = source;
   j.name = r.get_string("name", j.name);
   const ControllerKind kind =
       controller_kind_from_string(r.get_string("controller", "smc-ierl"), source, "controller");
@@ -99,7 +100,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
   auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   const GainsSpace& space = job.space;
-  const ScenarioSet set(job.cost.scenarios, job.cost.weights, job.cost.aggregation, job.name, job.threads);
+  const ScenarioSet set(job.cost.scenarios, job.cost.weights, job.cost.aggregation, job.source, job.threads);
 
   Objective obj;
   obj.dim = space.size();
@@ -138,6 +139,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
     SearchMonitor mon;
     mon.stop = hooks.stop;
     mon.evaluations_before = cp.evaluations;
+    mon.stage = s;
     mon.seconds_before = seconds_offset + since();
     mon.on_evaluation = [&](const Evaluation& e) {
       ++cp.stage_evaluations;
@@ -191,7 +193,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   }
   if (!job.cost.held_out.empty()) {
     const ScenarioSet held(job.cost.held_out, job.cost.weights, job.cost.aggregation,
-                           job.name + " (held out)", job.threads);
+                           job.source + " (held out)", job.threads);
     out.held_out_before = held.evaluate(out.start);
     out.held_out_after = held.evaluate(out.tuned);
   }

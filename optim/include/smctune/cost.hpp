@@ -36,7 +36,7 @@ enum class Aggregation { mean, worst };
 ///   divergence = diverged ? 1 + (duration - t_end) / duration : 0     (in [1, 2], earlier is worse)
 ///   total      = sum of weight * term
 struct CostWeights {
-  double tracking = 1.0, chattering = 0.02, effort = 0.0, saturation = 1.0, divergence = 100.0;
+  double tracking = 1.0, chattering = 0.1, effort = 0.0, saturation = 1.0, divergence = 100.0;
   double tracking_scale = 1e-3;     ///< [m]
   double chattering_scale = 100.0;  ///< [N m / s]
   double effort_scale = 1e3;        ///< [N^2 m^2]

@@ -73,6 +73,7 @@ struct SearchMonitor {
   std::function<void(const Evaluation&)> on_evaluation;  ///< may be empty
   const std::atomic<bool>* stop = nullptr;
   long evaluations_before = 0;  ///< evaluations of earlier stages (for indices and resumes)
+  int stage = 0;                ///< copied into Evaluation::stage
   double seconds_before = 0;
 };
 

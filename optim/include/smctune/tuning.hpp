@@ -16,6 +16,7 @@
 namespace smctune {
 
 struct JobConfig {
+  std::string source = "job";  ///< the job file, named in messages
   std::string name = "job";
   GainsSpace space;           ///< controller, tuned gains and bounds; its base gains = the start
   CostSpec cost;

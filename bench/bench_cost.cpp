@@ -1,0 +1,48 @@
+// Cost evaluations per second of the default tuning job's scenario set (the paper's four
+// experiments, 10 s each) with 1 and 2 OpenMP threads, at the paper's gains and at a gains vector
+// that keeps every scenario running for the full 10 s (the disturbed one diverges early at the
+// paper's gains, which makes its run short).
+//   bench_cost --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+
+#include "smctune/cost.hpp"
+#include "smctune/json_io.hpp"
+#include "smctune/tuning.hpp"
+
+namespace {
+
+using namespace smctune;
+
+Gains robust_gains() {
+  Gains g = paper_gains(ControllerKind::smc_ierl);
+  g.smc_ierl.mu2.setConstant(30);
+  g.smc_ierl.k2.setConstant(10);
+  return g;
+}
+
+void evaluate(benchmark::State& st, bool paper) {
+  const JobConfig job = job_from_json(read_json_file(data_dir() + "/jobs/default.json"), "default");
+  const int threads = static_cast<int>(st.range(0));
+  const ScenarioSet set(job.cost.scenarios, job.cost.weights, job.cost.aggregation, "bench", threads);
+  const Gains g = paper ? paper_gains(ControllerKind::smc_ierl) : robust_gains();
+  for (auto _ : st) benchmark::DoNotOptimize(set.evaluate(g).total);
+  st.counters["evals_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()),
+                                                  benchmark::Counter::kIsRate);
+  st.counters["threads"] = threads;
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(evaluate, full_length_runs, false)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(evaluate, paper_gains, true)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+int main(int argc, char** argv) {
+  std::printf("note: Debian's libbenchmark reports \"Library was built as DEBUG\"; that concerns the "
+              "benchmark library itself, not this Release build, and is harmless.\n");
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

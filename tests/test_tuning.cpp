@@ -1,0 +1,227 @@
+// Tuning on the real problem, kept short: gains spaces, the scenario cost (determinism across thread
+// counts, least-squares form, penalties), a short job that must improve on the paper gains,
+// interruption and resumption, and the rejection of bad job files.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/json_io.hpp"
+#include "smctune/tuning.hpp"
+
+using namespace smctune;
+using nlohmann::json;
+
+namespace {
+
+/// A job on 1 s horizons of two experiments (one disturbed) with a small global + Ceres pipeline.
+json short_job() {
+  return json::parse(R"({
+    "name": "short",
+    "controller": "smc-ierl",
+    "space": {"tune": ["mu1", "mu2", "m_over_p", "K1", "K2", "Delta"]},
+    "cost": {"scenarios": [{"experiment": "circle-uniform", "duration": 1.0},
+                           {"experiment": "circle-disturbed", "duration": 0.5,
+                            "plant": {"params": "paper", "armature": 0.1}}],
+             "held_out": [{"experiment": "circle-nonuniform", "duration": 0.5}]},
+    "pipeline": [{"algorithm": "gn_esch", "max_evaluations": 24, "seed": 3},
+                 {"algorithm": "ceres", "max_evaluations": 24, "ceres_max_iterations": 2}],
+    "threads": 1,
+    "checkpoint_every": 5
+  })");
+}
+
+JobConfig job(const json& doc) { return job_from_json(doc, "job.json"); }
+
+std::string job_error(const std::function<void(json&)>& edit) {
+  json doc = short_job();
+  edit(doc);
+  try {
+    job(doc);
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(GainsSpace, AppliesAndExtractsTheTunedGainsOnly) {
+  const GainsSpace s = default_gains_space(ControllerKind::smc_ierl, {"K1"});
+  EXPECT_EQ(s.size(), 8 - 1 + 6);  // 8 gains without eps, K1 expanded to 6
+  Eigen::VectorXd x = s.extract(paper_gains(ControllerKind::smc_ierl));
+  x[s.space().index_of("K1[3]")] = 42;
+  x[s.space().index_of("m_over_p")] = 1.7;
+  const Gains g = s.apply(x);
+  EXPECT_EQ(g.smc_ierl.k1[3], 42);
+  EXPECT_EQ(g.smc_ierl.k1[2], 20);
+  EXPECT_EQ(g.smc_ierl.r1, 1.7);
+  EXPECT_EQ(g.smc_ierl.eps, 1e-3);  // not tuned: the base value
+  EXPECT_EQ(s.extract(g), x);
+  EXPECT_LT((s.space().from_unit(s.space().to_unit(x)) - x).norm(), 1e-12);
+}
+
+TEST(GainsSpace, OddRatiosAreTheNearestOnTheRightSideOfOne) {
+  EXPECT_EQ(nearest_odd_ratio(1.4, true).numerator, 7);
+  EXPECT_EQ(nearest_odd_ratio(1.4, true).denominator, 5);
+  EXPECT_EQ(nearest_odd_ratio(5.0 / 7.0, false).numerator, 5);
+  EXPECT_EQ(nearest_odd_ratio(5.0 / 7.0, false).denominator, 7);
+  EXPECT_GT(nearest_odd_ratio(1.0001, true).value(), 1.0);
+  EXPECT_LT(nearest_odd_ratio(0.9999, false).value(), 1.0);
+  const OddRatio r = nearest_odd_ratio(2.2, true, 7);
+  EXPECT_TRUE(r.numerator % 2 == 1 && r.denominator % 2 == 1 && r.numerator <= 7);
+}
+
+TEST(Cost, IsBitIdenticalForOneAndTwoThreads) {
+  const JobConfig j = job(short_job());
+  const ScenarioSet one(j.cost.scenarios, j.cost.weights, j.cost.aggregation, "t", 1);
+  const ScenarioSet two(j.cost.scenarios, j.cost.weights, j.cost.aggregation, "t", 2);
+  const Gains g = paper_gains(ControllerKind::smc_ierl);
+  EXPECT_EQ(to_json(one.evaluate(g)), to_json(two.evaluate(g)));
+}
+
+TEST(Cost, ResidualsSquareUpToTheMeanCost) {
+  const JobConfig j = job(short_job());
+  const ScenarioSet set(j.cost.scenarios, j.cost.weights, Aggregation::mean, "t", 1);
+  const CostBreakdown c = set.evaluate(paper_gains(ControllerKind::smc_ierl));
+  Eigen::VectorXd r;
+  set.residuals(c, r);
+  EXPECT_EQ(r.size(), set.residual_count());
+  EXPECT_NEAR(r.squaredNorm(), c.total, 1e-12 * c.total);
+  EXPECT_NEAR(c.total, c.tracking + c.chattering + c.effort + c.saturation + c.divergence, 1e-12);
+}
+
+TEST(Cost, DivergenceIsPenalisedMoreTheEarlierItHappens) {
+  // paper gains lose joint 6 under the disturbance (docs/REPRODUCTION.md): penalty in [w, 2w]
+  ScenarioSpec s;
+  s.experiment = "circle-disturbed";
+  s.duration = 1.0;
+  CostWeights w;
+  const ScenarioSet set({s}, w, Aggregation::mean, "t", 1);
+  const CostBreakdown c = set.evaluate(paper_gains(ControllerKind::smc_ierl));
+  ASSERT_EQ(c.scenarios[0].status, RunStatus::diverged);
+  EXPECT_GT(c.divergence, w.divergence);
+  EXPECT_LE(c.divergence, 2 * w.divergence);
+  Gains weaker = paper_gains(ControllerKind::smc_ierl);
+  weaker.smc_ierl.k1.setConstant(2);  // diverges no later
+  const CostBreakdown d = set.evaluate(weaker);
+  ASSERT_EQ(d.scenarios[0].status, RunStatus::diverged);
+  EXPECT_EQ(d.scenarios[0].t_end <= c.scenarios[0].t_end, d.divergence >= c.divergence);
+}
+
+TEST(Cost, WorstCaseAggregationTakesTheLargestScenario) {
+  const JobConfig j = job(short_job());
+  const ScenarioSet mean(j.cost.scenarios, j.cost.weights, Aggregation::mean, "t", 1);
+  const ScenarioSet worst(j.cost.scenarios, j.cost.weights, Aggregation::worst, "t", 1);
+  const Gains g = paper_gains(ControllerKind::smc_ierl);
+  const CostBreakdown a = mean.evaluate(g), b = worst.evaluate(g);
+  EXPECT_EQ(b.total, std::max(a.scenarios[0].total, a.scenarios[1].total));
+  EXPECT_GE(b.total, a.total);
+}
+
+TEST(Tuning, ShortJobStrictlyLowersTheCostOfThePaperGainsAndGeneralises) {
+  JobConfig j = job(short_job());
+  JobHooks hooks;
+  const JobOutcome o = run_job(j, hooks);
+  EXPECT_FALSE(o.interrupted);
+  EXPECT_LT(o.after.total, o.before.total);
+  EXPECT_EQ(o.evaluations, 48);
+  ASSERT_FALSE(o.held_out_after.scenarios.empty());
+  EXPECT_TRUE(std::isfinite(o.held_out_after.total));
+  const json r = result_json(j, o, 1);
+  // the result file's gains load back as the tuned gains
+  EXPECT_EQ(to_json(gains_from_json(r.at("tuned"), "result")), to_json(o.tuned));
+  EXPECT_TRUE(r.at("provenance").at("libraries").contains("nlopt"));
+  EXPECT_TRUE(r.contains("snapped"));
+}
+
+TEST(Tuning, WholeJobIsBitIdenticalForOneAndTwoThreads) {
+  json doc = short_job();
+  doc["pipeline"][0]["max_evaluations"] = 12;
+  doc["pipeline"][1]["max_evaluations"] = 12;
+  JobConfig a = job(doc), b = job(doc);
+  a.threads = 1;
+  b.threads = 2;
+  JobHooks ha, hb;
+  const JobOutcome oa = run_job(a, ha), ob = run_job(b, hb);
+  EXPECT_EQ(oa.best_x, ob.best_x);
+  EXPECT_EQ(to_json(oa.after), to_json(ob.after));
+  ASSERT_EQ(oa.stages.size(), ob.stages.size());
+  for (std::size_t i = 0; i < oa.stages.size(); ++i) {
+    json x = oa.stages[i], y = ob.stages[i];
+    x.erase("seconds");  // wall time is the one thing allowed to differ
+    y.erase("seconds");
+    EXPECT_EQ(x, y);
+  }
+}
+
+TEST(Tuning, StopFlagEndsTheJobWithTheBestSoFarAndAResumeContinues) {
+  json doc = short_job();
+  const JobConfig j = job(doc);
+  std::atomic<bool> stop{false};
+  std::optional<Checkpoint> last;
+  JobHooks hooks;
+  hooks.stop = &stop;
+  hooks.on_evaluation = [&](const Evaluation& e, const Eigen::VectorXd&) {
+    if (e.index == 11) stop = true;  // like SIGINT after 11 evaluations
+  };
+  hooks.on_checkpoint = [&](const Checkpoint& c) { last = c; };
+  const JobOutcome cut = run_job(j, hooks);
+  EXPECT_TRUE(cut.interrupted);
+  EXPECT_EQ(cut.evaluations, 11);
+  EXPECT_LE(cut.after.total, cut.before.total);  // best so far, never worse than the start
+  const json r = result_json(j, cut, 1);
+  EXPECT_TRUE(r.at("interrupted").get<bool>());
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->evaluations, 10);  // checkpoint_every = 5
+
+  JobHooks again;
+  again.resume = checkpoint_from_json(to_json(*last), "checkpoint");
+  long first_index = 0;
+  again.on_evaluation = [&](const Evaluation& e, const Eigen::VectorXd&) {
+    if (!first_index) first_index = e.index;
+  };
+  const JobOutcome resumed = run_job(j, again);
+  EXPECT_FALSE(resumed.interrupted);
+  EXPECT_EQ(first_index, 11) << "evaluation numbering continues";
+  EXPECT_EQ(resumed.evaluations, 48);
+  EXPECT_LE(resumed.after.total, last->best_cost);
+}
+
+TEST(JobFile, RejectionsNameTheField) {
+  const std::pair<std::function<void(json&)>, const char*> cases[] = {
+      {[](json& d) { d["pipeline"][0]["algorithm"] = "gn_magic"; }, "gn_esch, gn_isres"},
+      {[](json& d) { d["pipeline"][0]["algorithm"] = "gn_magic"; }, "pipeline[0].algorithm"},
+      {[](json& d) { d["pipeline"][1]["max_evaluations"] = 0; }, "pipeline[1].max_evaluations"},
+      {[](json& d) { d["space"]["bounds"] = {{"K1", {{"lower", 50}, {"upper", 5}}}}; }, "lower"},
+      {[](json& d) { d["space"]["bounds"] = {{"K1", {{"lower", 0}}}}; }, "lower"},
+      {[](json& d) { d["space"]["tune"] = {"mu3"}; }, "space.tune[0]"},
+      {[](json& d) { d["pipline"] = json::array(); }, "pipline"},
+      {[](json& d) { d["cost"]["weights"]["tracking"] = -1; }, "cost.weights.tracking"},
+      {[](json& d) { d["cost"]["scenarios"] = json::array(); }, "cost.scenarios"},
+      {[](json& d) { d["cost"]["scenarios"][0]["experiment"] = "helix"; }, "helix"},
+      {[](json& d) { d["cost"]["aggregation"] = "median"; }, "cost.aggregation"},
+      {[](json& d) { d["threads"] = -2; }, "threads"},
+      {[](json& d) { d["controller"] = "pid"; }, "controller"},
+  };
+  for (const auto& [edit, field] : cases) {
+    std::string msg = job_error(edit);
+    if (msg.empty()) {  // some errors surface when the scenarios are prepared
+      json doc = short_job();
+      edit(doc);
+      try {
+        const JobConfig j = job(doc);
+        ScenarioSet(j.cost.scenarios, j.cost.weights, j.cost.aggregation, "job.json", 1);
+      } catch (const InputError& e) {
+        msg = e.what();
+      }
+    }
+    EXPECT_NE(msg.find(field), std::string::npos) << field << " -> " << msg;
+    EXPECT_NE(msg.find("job.json"), std::string::npos) << field << " -> " << msg;
+  }
+}
