@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -25,28 +26,30 @@ namespace fs = std::filesystem;
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
 
-/// Prints progress to stderr at most every half second, and always for the first evaluation.
+/// Progress on stderr: one line rewritten in place on a terminal (every 0.5 s), or a plain line
+/// every 5 s when stderr is a file or a pipe.
 class Progress {
  public:
-  Progress(long budget, bool quiet) : budget_(budget), quiet_(quiet) {}
+  Progress(long budget, bool quiet) : budget_(budget), quiet_(quiet), tty_(isatty(fileno(stderr))) {}
   void update(const Evaluation& e, int stages, const char* algorithm) {
     if (quiet_) return;
     const auto now = std::chrono::steady_clock::now();
-    if (e.index > 1 && now - last_ < std::chrono::milliseconds(500)) return;
+    if (e.index > 1 && now - last_ < std::chrono::milliseconds(tty_ ? 500 : 5000)) return;
     last_ = now;
     const double rate = e.seconds > 0 ? e.index / e.seconds : 0;
     const double left = rate > 0 ? std::max(0.0, (budget_ - e.index) / rate) : 0;
-    std::fprintf(stderr, "\r[%5ld/%ld] stage %d/%d %-11s best %.6g  now %.6g  %6.1f s  ~%.0f s left   ",
-                 e.index, budget_, e.stage + 1, stages, algorithm, e.best_cost, e.cost, e.seconds, left);
+    std::fprintf(stderr, "%s[%5ld/%ld] stage %d/%d %-11s best %.6g  now %.6g  %6.1f s  ~%.0f s left%s",
+                 tty_ ? "\r" : "", e.index, budget_, e.stage + 1, stages, algorithm, e.best_cost,
+                 e.cost, e.seconds, left, tty_ ? "   " : "\n");
     std::fflush(stderr);
   }
   void done() const {
-    if (!quiet_) std::fputc('\n', stderr);
+    if (!quiet_ && tty_) std::fputc('\n', stderr);
   }
 
  private:
   long budget_;
-  bool quiet_;
+  bool quiet_, tty_;
   std::chrono::steady_clock::time_point last_{};
 };
 

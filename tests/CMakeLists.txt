@@ -62,3 +62,8 @@ smctune_test(test_simulate test_simulate.cpp)
 smctune_test(test_golden test_golden.cpp)
 smctune_test(test_search test_search.cpp)
 smctune_test(test_tuning test_tuning.cpp)
+
+add_test(NAME cli.OptimiseVerifyInterruptResume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimise.sh $<TARGET_FILE:smctune>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli_optimise_work)
+set_tests_properties(cli.OptimiseVerifyInterruptResume PROPERTIES TIMEOUT 300)

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# End-to-end checks of `optimise` and `verify` through the command line: a quick job, its
+# verification, a tampered result, SIGINT with a valid interrupted result, --resume, bad configs.
+# Usage: cli_optimise.sh <smctune binary> <work dir>
+set -u
+bin=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work"
+fail() { echo "FAIL: $*"; exit 1; }
+
+# 1. a quick job writes a result that verify reproduces, and simulate accepts it as gains
+"$bin" optimise quick -o "$work/q" --quiet > "$work/q.out" 2> "$work/q.err" || fail "quick job exited $?"
+result="$work/q/quick.tuned.json"
+[ -s "$result" ] || fail "no result file"
+[ -s "$work/q/quick.convergence.csv" ] || fail "no convergence log"
+[ ! -e "$work/q/quick.checkpoint.json" ] || fail "checkpoint left behind after a complete run"
+grep -q '"interrupted": false' "$result" || fail "result not marked complete"
+grep -q "tuning scenarios" "$work/q.out" || fail "no before/after table"
+"$bin" verify "$result" > "$work/v.out" || fail "verify of an untouched result failed: $(cat "$work/v.out")"
+"$bin" simulate -e circle-uniform -g "$result" -o "$work/sim" 2> /dev/null > /dev/null || fail "simulate -g result"
+
+# 2. a tampered result does not verify
+sed 's/"tracking": \([0-9]\)/"tracking": 9\1/' "$result" > "$work/tampered.json"
+cmp -s "$result" "$work/tampered.json" && fail "tampering changed nothing"
+"$bin" verify "$work/tampered.json" > "$work/t.out"
+[ $? -eq 1 ] || fail "verify accepted a tampered result"
+grep -q MISMATCH "$work/t.out" || fail "verify did not say what differs"
+
+# 3. SIGINT stops cleanly with the best so far, marked interrupted; --resume finishes the job
+"$bin" optimise quick -o "$work/i" --max-evaluations 400 --quiet > /dev/null 2> "$work/i.err" &
+pid=$!
+for _ in $(seq 1 100); do [ -e "$work/i/quick.checkpoint.json" ] && break; sleep 0.05; done
+kill -INT $pid
+wait $pid
+rc=$?
+[ $rc -eq 130 ] || fail "interrupted job exited $rc, expected 130 ($(cat "$work/i.err"))"
+grep -q '"interrupted": true' "$work/i/quick.tuned.json" || fail "interrupted result not marked"
+grep -q '"tuned"' "$work/i/quick.tuned.json" || fail "interrupted result has no gains"
+[ -s "$work/i/quick.checkpoint.json" ] || fail "no checkpoint after an interruption"
+"$bin" optimise quick -o "$work/i" --max-evaluations 400 --quiet --resume > /dev/null 2> "$work/r.err" \
+  || fail "resume exited $? ($(cat "$work/r.err"))"
+grep -q "resuming quick" "$work/r.err" || fail "resume did not say so"
+grep -q '"interrupted": false' "$work/i/quick.tuned.json" || fail "resumed result not complete"
+total=$(sed -n 's/^  "evaluations": \([0-9]*\),$/\1/p' "$work/i/quick.tuned.json")
+logged=$(($(wc -l < "$work/i/quick.convergence.csv") - 1))
+[ "$total" -gt 400 ] || fail "resumed job did not reach its second stage ($total evaluations)"
+[ "$logged" -eq "$total" ] || fail "convergence log has $logged rows for $total evaluations"
+grep -q '^400,0,' "$work/i/quick.convergence.csv" || fail "the first stage did not use its whole budget"
+"$bin" verify "$work/i/quick.tuned.json" > /dev/null || fail "resumed result does not verify"
+
+# 4. bad job files: one line, exit 2, naming the field
+printf '{"pipeline": [{"algorithm": "gn_magic"}], "cost": {"scenarios": [{"experiment": "circle-uniform"}]}}' > "$work/bad.json"
+"$bin" optimise "$work/bad.json" > /dev/null 2> "$work/bad.err"
+[ $? -eq 2 ] || fail "bad algorithm: exit code"
+grep -q 'pipeline\[0\].algorithm.*gn_esch' "$work/bad.err" || fail "bad algorithm message: $(cat "$work/bad.err")"
+[ "$(wc -l < "$work/bad.err")" -eq 1 ] || fail "bad algorithm message is not one line"
+"$bin" optimise quick --resume -o "$work/none" > /dev/null 2> "$work/nr.err"
+[ $? -eq 2 ] || fail "resume without checkpoint: exit code"
+echo "cli_optimise: all checks passed"
