@@ -22,16 +22,6 @@ namespace fs = std::filesystem;
 
 constexpr double kPi = 3.14159265358979323846;
 
-json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
-}
-
-json mat_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
-  json rows = json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec_json(m.row(r).transpose()));
-  return rows;
-}
-
 Vec6 joint_vector(const std::vector<double>& v, const std::string& flag) {
   if (v.size() != static_cast<std::size_t>(kDof))
     throw InputError(flag + ": expected " + std::to_string(kDof) + " comma-separated values, got " +

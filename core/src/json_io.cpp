@@ -32,6 +32,16 @@ std::string shown(const json& v) {
 }
 }  // namespace
 
+json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+json mat_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec_json(m.row(r).transpose()));
+  return rows;
+}
+
 json read_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open file");

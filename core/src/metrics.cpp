@@ -141,12 +141,6 @@ void hf_power_share(const std::vector<Vec6>& tau, double dt, double cutoff_hz, M
   m.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
 }
 
-json vec_json(const Vec6& v) {
-  json a = json::array();
-  for (int i = 0; i < kDof; ++i) a.push_back(v[i]);
-  return a;
-}
-
 bool required_bool(const JsonReader& r, const char* key) {
   if (!r.has(key)) fail(r.source(), r.field(key), "is required", "nothing");
   return r.get_bool(key, false);

@@ -149,24 +149,20 @@ json to_json(const RobotParams& p) {
     dh["d"].push_back(L.d);
     dh["a"].push_back(L.a);
     dh["alpha"].push_back(L.alpha);
-    json I = json::array();
-    for (int r = 0; r < 3; ++r) I.push_back({L.inertia(r, 0), L.inertia(r, 1), L.inertia(r, 2)});
-    links.push_back({{"mass", L.mass}, {"com", {L.com.x(), L.com.y(), L.com.z()}}, {"inertia", I}});
+    links.push_back({{"mass", L.mass}, {"com", vec_json(L.com)}, {"inertia", mat_json(L.inertia)}});
   }
-  auto v6 = [](const Vec6& v) { return std::vector<double>(v.data(), v.data() + kDof); };
-  auto v3 = [](const Vec3& v) { return std::vector<double>(v.data(), v.data() + 3); };
   return {{"name", p.name},
           {"provenance", p.provenance},
           {"dh", dh},
           {"links", links},
           {"limits",
-           {{"torque", v6(p.torque_limit)},
-            {"velocity", v6(p.velocity_limit)},
-            {"position_min", v6(p.position_min)},
-            {"position_max", v6(p.position_max)}}},
-          {"armature", v6(p.armature)},
-          {"payload", {{"mass", p.payload.mass}, {"com", v3(p.payload.com)}}},
-          {"gravity", v3(p.gravity)}};
+           {{"torque", vec_json(p.torque_limit)},
+            {"velocity", vec_json(p.velocity_limit)},
+            {"position_min", vec_json(p.position_min)},
+            {"position_max", vec_json(p.position_max)}}},
+          {"armature", vec_json(p.armature)},
+          {"payload", {{"mass", p.payload.mass}, {"com", vec_json(p.payload.com)}}},
+          {"gravity", vec_json(p.gravity)}};
 }
 
 std::string data_dir() {

@@ -32,9 +32,9 @@ RobotParams ModelSpec::resolve(const std::string& source, const std::string& fie
   return p;
 }
 
-namespace {
-
-ModelSpec model_spec_from_json(const JsonReader& r, ModelSpec base) {
+ModelSpec model_spec_from_json(const json& node, const std::string& source, const std::string& prefix,
+                               ModelSpec base) {
+  const JsonReader r(node, source, prefix);
   r.allow_keys({"params", "mass_scale", "payload", "armature"});
   base.params = r.get_string("params", base.params);
   base.mass_scale = r.get_number("mass_scale", base.mass_scale);
@@ -47,18 +47,12 @@ ModelSpec model_spec_from_json(const JsonReader& r, ModelSpec base) {
   return base;
 }
 
-json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
-}
-
 json to_json(const ModelSpec& m) {
   json j = {{"params", m.params}, {"mass_scale", m.mass_scale}};
   if (m.payload) j["payload"] = {{"mass", m.payload->mass}, {"com", vec_json(m.payload->com)}};
   if (m.armature) j["armature"] = vec_json(*m.armature);
   return j;
 }
-
-}  // namespace
 
 // ---- experiment files -------------------------------------------------------------------------
 
@@ -71,9 +65,10 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   e.description = r.get_string("description", "");
   if (r.has("reference"))
     e.reference = reference_spec_from_json(r.node().at("reference"), source, "reference");
-  if (r.has("plant")) e.plant = model_spec_from_json(r.object("plant"), e.plant);
+  if (r.has("plant")) e.plant = model_spec_from_json(r.node().at("plant"), source, "plant", e.plant);
   if (r.has("controller_model"))
-    e.controller_model = model_spec_from_json(r.object("controller_model"), e.controller_model);
+    e.controller_model = model_spec_from_json(r.node().at("controller_model"), source,
+                                              "controller_model", e.controller_model);
   if (r.has("disturbance")) {
     const JsonReader d = r.object("disturbance");
     d.allow_keys({"enabled", "amplitude", "distribution", "seed", "known_to_controller"});

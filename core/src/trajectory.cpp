@@ -178,8 +178,6 @@ void check_positive(const std::string& source, const std::string& field, double 
   if (!(v > 0)) fail(source, field, "must be > 0", v);
 }
 
-json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-
 PathShape parse_shape(const JsonReader& r, const char* key, PathShape fallback) {
   if (!r.has(key)) return fallback;
   const std::string s = r.get_string(key);

@@ -51,20 +51,7 @@ ScenarioSpec scenario_from_json(const json& node, const std::string& source, con
     s.duration = r.get_number("duration");
     if (!(*s.duration > 0)) fail(source, r.field("duration"), "must be > 0", *s.duration);
   }
-  if (r.has("plant")) {
-    const JsonReader p = r.object("plant");
-    p.allow_keys({"params", "mass_scale", "payload", "armature"});
-    ModelSpec m;
-    m.params = p.get_string("params", m.params);
-    m.mass_scale = p.get_number("mass_scale", m.mass_scale);
-    if (p.has("payload")) {
-      const JsonReader pl = p.object("payload");
-      pl.allow_keys({"mass", "com"});
-      m.payload = Payload{pl.get_number("mass"), pl.get_vec<3>("com")};
-    }
-    if (p.has("armature")) m.armature = p.get_joint_values("armature", Vec6::Zero());
-    s.plant = m;
-  }
+  if (r.has("plant")) s.plant = model_spec_from_json(r.node().at("plant"), source, r.field("plant"));
   return s;
 }
 
@@ -74,15 +61,7 @@ json scenario_json(const ScenarioSpec& s) {
   if (s.noise_seed) j["noise_seed"] = *s.noise_seed;
   if (s.disturbance) j["disturbance"] = *s.disturbance;
   if (s.duration) j["duration"] = *s.duration;
-  if (s.plant) {
-    json p = {{"params", s.plant->params}, {"mass_scale", s.plant->mass_scale}};
-    if (s.plant->payload)
-      p["payload"] = {{"mass", s.plant->payload->mass},
-                      {"com", {s.plant->payload->com.x(), s.plant->payload->com.y(), s.plant->payload->com.z()}}};
-    if (s.plant->armature)
-      p["armature"] = std::vector<double>(s.plant->armature->data(), s.plant->armature->data() + kDof);
-    j["plant"] = p;
-  }
+  if (s.plant) j["plant"] = to_json(*s.plant);
   return j;
 }
 

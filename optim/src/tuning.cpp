@@ -15,8 +15,6 @@ using nlohmann::json;
 
 namespace {
 
-json vec_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
 Eigen::VectorXd clamp_unit(const Eigen::VectorXd& u) { return u.cwiseMax(0.0).cwiseMin(1.0); }
 
 }  // namespace

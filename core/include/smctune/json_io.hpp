@@ -15,6 +15,10 @@ namespace smctune {
 [[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
                        double value);
 
+/// A vector as a JSON array of numbers, and a matrix as an array of rows.
+nlohmann::json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v);
+nlohmann::json mat_json(const Eigen::Ref<const Eigen::MatrixXd>& m);
+
 /// Parses a file; a missing file or a syntax error is an InputError naming the file.
 nlohmann::json read_json_file(const std::string& path);
 /// Writes `content` to `path` atomically (temporary file in the same directory, then rename).

@@ -24,6 +24,11 @@ struct ModelSpec {
   std::optional<Vec6> armature;     ///< replaces the set's armature
   RobotParams resolve(const std::string& source, const std::string& field) const;
 };
+/// {"params", "mass_scale", "payload": {"mass", "com"}, "armature": number or [6]}, each optional
+/// (defaults from `base`); unknown keys are errors.
+ModelSpec model_spec_from_json(const nlohmann::json& node, const std::string& source,
+                               const std::string& prefix, ModelSpec base = {});
+nlohmann::json to_json(const ModelSpec& spec);
 
 enum class DisturbanceDistribution { uniform, normal };
 
