@@ -67,3 +67,4 @@ add_test(NAME cli.OptimiseVerifyInterruptResume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimise.sh $<TARGET_FILE:smctune>
                  ${CMAKE_CURRENT_BINARY_DIR}/cli_optimise_work)
 set_tests_properties(cli.OptimiseVerifyInterruptResume PROPERTIES TIMEOUT 300)
+smctune_test(test_no_alloc test_no_alloc.cpp)
