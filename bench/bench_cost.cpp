@@ -5,7 +5,7 @@
 //   bench_cost --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include <cstdio>
+#include "bench_main.hpp"
 
 #include "smctune/cost.hpp"
 #include "smctune/json_io.hpp"
@@ -38,11 +38,4 @@ void evaluate(benchmark::State& st, bool paper) {
 BENCHMARK_CAPTURE(evaluate, full_length_runs, false)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(evaluate, paper_gains, true)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-int main(int argc, char** argv) {
-  std::printf("note: Debian's libbenchmark reports \"Library was built as DEBUG\"; that concerns the "
-              "benchmark library itself, not this Release build, and is harmless.\n");
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return run_benchmarks(argc, argv); }

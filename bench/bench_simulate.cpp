@@ -4,7 +4,7 @@
 //   bench_simulate --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include <cstdio>
+#include "bench_main.hpp"
 
 #include "smctune/simulate.hpp"
 
@@ -42,11 +42,4 @@ BENCHMARK_CAPTURE(run, smc_ierl_adaptive, ControllerKind::smc_ierl, "circle-unif
                   IntegratorMethod::adaptive)
     ->Unit(benchmark::kMillisecond);
 
-int main(int argc, char** argv) {
-  std::printf("note: Debian's libbenchmark reports \"Library was built as DEBUG\"; that concerns the "
-              "benchmark library itself, not this Release build, and is harmless.\n");
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return run_benchmarks(argc, argv); }
