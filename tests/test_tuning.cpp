@@ -207,6 +207,7 @@ TEST(JobFile, RejectionsNameTheField) {
       {[](json& d) { d["cost"]["scenarios"][0]["experiment"] = "helix"; }, "helix"},
       {[](json& d) { d["cost"]["aggregation"] = "median"; }, "cost.aggregation"},
       {[](json& d) { d["threads"] = -2; }, "threads"},
+      {[](json& d) { d["snap_max_odd"] = 2147483647; }, "snap_max_odd"},
       {[](json& d) { d["controller"] = "pid"; }, "controller"},
   };
   for (const auto& [edit, field] : cases) {

@@ -96,7 +96,10 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
     else if (method == "adaptive") o.method = IntegratorMethod::adaptive;
     else fail(source, "simulation.integrator", "must be \"rk4\" or \"adaptive\"",
               "\"" + method + "\"");
-    o.substeps = static_cast<int>(s.get_integer("substeps", o.substeps));
+    const long long substeps = s.get_integer("substeps", o.substeps);
+    if (substeps < 1 || substeps > 1000)
+      fail(source, "simulation.substeps", "must be in [1, 1000]", static_cast<double>(substeps));
+    o.substeps = static_cast<int>(substeps);
     o.rtol = s.get_number("rtol", o.rtol);
     o.atol = s.get_number("atol", o.atol);
     o.validate(source);

@@ -44,12 +44,16 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
   for (std::size_t i = 0; i < stages.size(); ++i)
     j.pipeline.push_back(stage_options_from_json(stages[i], source, "pipeline[" + std::to_string(i) + "]"));
-  j.threads = static_cast<int>(r.get_integer("threads", j.threads));
-  if (j.threads < 0) fail(source, "threads", "must be >= 0 (0: all cores)", j.threads);
+  const long long threads = r.get_integer("threads", j.threads);
+  if (threads < 0 || threads > 1024)
+    fail(source, "threads", "must be in [0, 1024] (0: all cores)", static_cast<double>(threads));
+  j.threads = static_cast<int>(threads);
   j.checkpoint_every = r.get_integer("checkpoint_every", j.checkpoint_every);
   if (j.checkpoint_every <= 0) fail(source, "checkpoint_every", "must be > 0", static_cast<double>(j.checkpoint_every));
-  j.snap_max_odd = static_cast<int>(r.get_integer("snap_max_odd", j.snap_max_odd));
-  if (j.snap_max_odd < 3) fail(source, "snap_max_odd", "must be >= 3", j.snap_max_odd);
+  const long long snap = r.get_integer("snap_max_odd", j.snap_max_odd);
+  j.snap_max_odd = static_cast<int>(std::max(-1LL, std::min(snap, 100000LL)));
+  if (j.snap_max_odd < 3 || j.snap_max_odd > 199)
+    fail(source, "snap_max_odd", "must be in [3, 199]", static_cast<double>(j.snap_max_odd));
   j.out_dir = r.get_string("out_dir", j.out_dir);
   return j;
 }
