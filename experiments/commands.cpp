@@ -67,8 +67,7 @@ json run_json(const Run& r) {
 }
 
 PreparedExperiment prepare(const std::string& name_or_path) {
-  const std::string path = resolve_data_file("experiments", name_or_path, "experiment");
-  return PreparedExperiment(experiment_from_json(read_json_file(path), path), path);
+  return PreparedExperiment(load_experiment(name_or_path), name_or_path);
 }
 
 std::string fmt(const char* format, double v) {

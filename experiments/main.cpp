@@ -70,15 +70,15 @@ int main(int argc, char** argv) {
       "optimise", "tune a controller's gains (a job file: space, scenarios, optimiser pipeline)");
   opt_cmd->alias("optimize");
   opt_cmd->add_option("config", opt_args.config,
-                      "job file, or a shipped job name (data/jobs/: default, quick)")
+                      "job file, or a shipped job name (data/jobs/: default, ctc, smc-erl, quick)")
       ->capture_default_str();
   opt_cmd->add_option("-t,--threads", opt_args.threads, "threads (default: the job's; 0: all cores)")
       ->check(CLI::Range(0, 1024));
   opt_cmd->add_option("--max-evaluations", opt_args.max_evaluations,
                       "replace every stage's evaluation budget")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1L, 100000000L));
   opt_cmd->add_option("--seed", opt_args.seed, "base seed: stage i gets seed + i")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0LL, 1000000000000LL));
   opt_cmd->add_option("-o,--out", opt_args.out_dir, "output directory (default: the job's)");
   opt_cmd->add_flag("--resume", opt_args.resume, "continue from the job's checkpoint");
   opt_cmd->add_flag("-q,--quiet", opt_args.quiet, "no progress line");
@@ -87,8 +87,11 @@ int main(int argc, char** argv) {
   CLI::App* ver_cmd = app.add_subcommand(
       "verify", "rerun a tuned-gains result and check that its recorded costs and metrics reproduce");
   ver_cmd->add_option("file", ver_args.file, "a .tuned.json written by optimise")->required();
-  ver_cmd->add_option("--rel-tol", ver_args.rel_tol, "relative tolerance")->capture_default_str();
-  ver_cmd->add_option("-t,--threads", ver_args.threads, "threads (0: all cores)");
+  ver_cmd->add_option("--rel-tol", ver_args.rel_tol, "relative tolerance")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  ver_cmd->add_option("-t,--threads", ver_args.threads, "threads (0: all cores)")
+      ->check(CLI::Range(0, 1024));
 
   try {
     app.parse(argc, argv);

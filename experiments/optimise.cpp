@@ -107,7 +107,7 @@ int run_optimise(const OptimiseArgs& args) {
     for (std::size_t i = 0; i < job.pipeline.size(); ++i)
       job.pipeline[i].seed = static_cast<std::uint64_t>(args.seed) + i;
   if (!args.out_dir.empty()) job.out_dir = args.out_dir;
-  const int threads = job.threads > 0 ? job.threads : omp_get_num_procs();
+  const int threads = job.threads > 0 ? job.threads : omp_get_max_threads();
   job.threads = threads;
 
   const fs::path dir(job.out_dir);
@@ -121,14 +121,16 @@ int run_optimise(const OptimiseArgs& args) {
     if (!fs::exists(checkpoint_file))
       throw InputError(checkpoint_file + ": no checkpoint to resume from");
     const json doc = read_json_file(checkpoint_file);
-    json recorded = doc.value("job", json()), now = to_json(job);
+    const JsonReader cr(doc, checkpoint_file);
+    cr.allow_keys({"job", "checkpoint", "log"});
+    json recorded = cr.object("job").node(), now = to_json(job);
     recorded.erase("threads");  // the thread count never changes a result
     now.erase("threads");
     if (recorded != now)
       throw InputError(checkpoint_file + ": job: the checkpoint was written by a different job "
                        "configuration (resume with the same file and flags)");
-    hooks.resume = checkpoint_from_json(doc.at("checkpoint"), checkpoint_file);
-    log = doc.value("log", std::string());
+    hooks.resume = checkpoint_from_json(cr.object("checkpoint").node(), checkpoint_file);
+    log = cr.get_string("log", "");
     std::fprintf(stderr, "smctune: resuming %s at stage %d after %ld evaluations (best %.6g)\n",
                  job.name.c_str(), hooks.resume->stage + 1, hooks.resume->evaluations,
                  hooks.resume->best_cost);
@@ -184,54 +186,69 @@ int run_optimise(const OptimiseArgs& args) {
 
 int run_verify(const VerifyArgs& args) {
   const json doc = read_json_file(args.file);
-  const JsonReader r(doc, args.file);
-  for (const char* key : {"tuned", "start", "job", "cost"})
-    if (!r.has(key)) fail(args.file, key, "is required in a tuned-gains result", "nothing");
-  const json& jobj = doc.at("job");
-  const CostSpec spec = cost_spec_from_json(jobj.at("cost"), args.file, "job.cost");
-  const Gains tuned = gains_from_json(doc.at("tuned"), args.file + " (tuned)");
-  const Gains start = gains_from_json(doc.at("start"), args.file + " (start)");
-  const ScenarioSet set(spec.scenarios, spec.weights, spec.aggregation, args.file, args.threads);
-
   int mismatches = 0;
+  auto mismatch = [&](const std::string& where, const std::string& what) {
+    std::printf("MISMATCH %s: %s\n", where.c_str(), what.c_str());
+    ++mismatches;
+  };
+  // every value recorded must come out again: same keys, same array sizes, same types, numbers
+  // within the relative tolerance
   auto compare = [&](const json& want, const json& got, const std::string& where, auto&& self) -> void {
     if (want.is_object()) {
-      for (const auto& item : want.items())
+      if (!got.is_object()) return mismatch(where, "recorded an object, now " + got.dump());
+      for (const auto& item : want.items()) {
         if (got.contains(item.key())) self(item.value(), got.at(item.key()), where + "." + item.key(), self);
-        else {
-          std::printf("MISMATCH %s: missing\n", (where + "." + item.key()).c_str());
-          ++mismatches;
-        }
-    } else if (want.is_array()) {
-      for (std::size_t i = 0; i < want.size() && i < got.size(); ++i)
-        self(want[i], got[i], where + "[" + std::to_string(i) + "]", self);
-    } else if (want.is_number()) {
-      const double a = want.get<double>(), b = got.get<double>();
-      if (std::abs(a - b) > args.rel_tol * std::max(std::abs(a), std::abs(b)) + 1e-300) {
-        std::printf("MISMATCH %s: recorded %.17g, now %.17g\n", where.c_str(), a, b);
-        ++mismatches;
+        else mismatch(where + "." + item.key(), "missing now");
       }
+    } else if (want.is_array()) {
+      if (!got.is_array() || got.size() != want.size())
+        return mismatch(where, "recorded " + std::to_string(want.size()) + " entries, now " +
+                                   (got.is_array() ? std::to_string(got.size()) : got.dump()));
+      for (std::size_t i = 0; i < want.size(); ++i) self(want[i], got[i], where + "[" + std::to_string(i) + "]", self);
+    } else if (want.is_number() && got.is_number()) {
+      const double a = want.get<double>(), b = got.get<double>();
+      if (std::abs(a - b) > args.rel_tol * std::max(std::abs(a), std::abs(b)))
+        mismatch(where, "recorded " + fmt("%.17g", a) + ", now " + fmt("%.17g", b));
     } else if (want != got) {
-      std::printf("MISMATCH %s: recorded %s, now %s\n", where.c_str(), want.dump().c_str(), got.dump().c_str());
-      ++mismatches;
+      mismatch(where, "recorded " + want.dump() + ", now " + got.dump());
     }
   };
-  compare(doc.at("cost").at("after"), to_json(set.evaluate(tuned)), "cost.after", compare);
-  compare(doc.at("cost").at("before"), to_json(set.evaluate(start)), "cost.before", compare);
-  if (doc.contains("held_out") && !spec.held_out.empty()) {
-    const ScenarioSet held(spec.held_out, spec.weights, spec.aggregation, args.file, args.threads);
-    compare(doc.at("held_out").at("after"), to_json(held.evaluate(tuned)), "held_out.after", compare);
-    compare(doc.at("held_out").at("before"), to_json(held.evaluate(start)), "held_out.before", compare);
+  try {
+    const JsonReader r(doc, args.file);
+    const JsonReader job = r.object("job");
+    const CostSpec spec = cost_spec_from_json(job.object("cost").node(), args.file, "job.cost");
+    const Gains tuned = gains_from_json(r.object("tuned").node(), args.file + " (tuned)");
+    const Gains start = gains_from_json(r.object("start").node(), args.file + " (start)");
+    const JsonReader cost = r.object("cost");
+    const ScenarioSet set(spec.scenarios, spec.weights, spec.aggregation, args.file, args.threads);
+    compare(cost.object("after").node(), to_json(set.evaluate(tuned)), "cost.after", compare);
+    compare(cost.object("before").node(), to_json(set.evaluate(start)), "cost.before", compare);
+    if (r.has("snapped")) {
+      const JsonReader sn = r.object("snapped");
+      const CostBreakdown c = set.evaluate(gains_from_json(sn.object("gains").node(), args.file + " (snapped)"));
+      compare(sn.object("breakdown").node(), to_json(c), "snapped.breakdown", compare);
+    }
+    if (r.has("held_out") != !spec.held_out.empty()) {
+      mismatch("held_out", "the recorded results and the job's held-out scenarios disagree");
+    } else if (!spec.held_out.empty()) {
+      const JsonReader ho = r.object("held_out");
+      const ScenarioSet held(spec.held_out, spec.weights, spec.aggregation, args.file, args.threads);
+      compare(ho.object("after").node(), to_json(held.evaluate(tuned)), "held_out.after", compare);
+      compare(ho.object("before").node(), to_json(held.evaluate(start)), "held_out.before", compare);
+    }
+    if (mismatches) {
+      std::printf("verify: %d recorded value%s did not reproduce (relative tolerance %g)\n", mismatches,
+                  mismatches == 1 ? "" : "s", args.rel_tol);
+      return 1;
+    }
+    std::printf("verify: %s reproduces: tuned cost %.10g, start cost %.10g on %zu scenarios%s\n",
+                args.file.c_str(), cost.object("after").get_number("total"),
+                cost.object("before").get_number("total"), set.size(),
+                spec.held_out.empty() ? "" : " (and the held-out ones)");
+    return 0;
+  } catch (const json::exception& e) {
+    throw InputError(args.file + ": not a tuned-gains result: " + e.what());
   }
-  if (mismatches) {
-    std::printf("verify: %d recorded value%s did not reproduce (relative tolerance %g)\n", mismatches,
-                mismatches == 1 ? "" : "s", args.rel_tol);
-    return 1;
-  }
-  std::printf("verify: %s reproduces: tuned cost %.10g, start cost %.10g on %zu scenarios\n",
-              args.file.c_str(), doc.at("cost").at("after").at("total").get<double>(),
-              doc.at("cost").at("before").at("total").get<double>(), set.size());
-  return 0;
 }
 
 }  // namespace smctune::cli

@@ -114,6 +114,20 @@ TEST(Cost, DivergenceIsPenalisedMoreTheEarlierItHappens) {
   EXPECT_EQ(d.scenarios[0].t_end <= c.scenarios[0].t_end, d.divergence >= c.divergence);
 }
 
+TEST(Cost, AbsurdGainsEndTheRunAsDivergedInsteadOfCrashing) {
+  // the torque overflows to infinity: the run is flagged and the cost stays finite; nothing may
+  // escape the OpenMP loop
+  const JobConfig j = job(short_job());
+  const ScenarioSet set(j.cost.scenarios, j.cost.weights, j.cost.aggregation, "t", 2);
+  Gains g = paper_gains(ControllerKind::smc_ierl);
+  g.smc_ierl.k1.setConstant(1.7e308);
+  g.smc_ierl.k2.setConstant(1.7e308);
+  const CostBreakdown c = set.evaluate(g);
+  EXPECT_EQ(c.scenarios[0].status, RunStatus::diverged);
+  EXPECT_TRUE(std::isfinite(c.total));
+  EXPECT_GE(c.divergence, j.cost.weights.divergence);
+}
+
 TEST(Cost, WorstCaseAggregationTakesTheLargestScenario) {
   const JobConfig j = job(short_job());
   const ScenarioSet mean(j.cost.scenarios, j.cost.weights, Aggregation::mean, "t", 1);
@@ -178,7 +192,7 @@ TEST(Tuning, StopFlagEndsTheJobWithTheBestSoFarAndAResumeContinues) {
   const json r = result_json(j, cut, 1);
   EXPECT_TRUE(r.at("interrupted").get<bool>());
   ASSERT_TRUE(last.has_value());
-  EXPECT_EQ(last->evaluations, 10);  // checkpoint_every = 5
+  EXPECT_EQ(last->evaluations, 11);  // written at the interruption, not only every 5
 
   JobHooks again;
   again.resume = checkpoint_from_json(to_json(*last), "checkpoint");
@@ -188,7 +202,7 @@ TEST(Tuning, StopFlagEndsTheJobWithTheBestSoFarAndAResumeContinues) {
   };
   const JobOutcome resumed = run_job(j, again);
   EXPECT_FALSE(resumed.interrupted);
-  EXPECT_EQ(first_index, 11) << "evaluation numbering continues";
+  EXPECT_EQ(first_index, 12) << "evaluation numbering continues";
   EXPECT_EQ(resumed.evaluations, 48);
   EXPECT_LE(resumed.after.total, last->best_cost);
 }
@@ -208,6 +222,8 @@ TEST(JobFile, RejectionsNameTheField) {
       {[](json& d) { d["cost"]["aggregation"] = "median"; }, "cost.aggregation"},
       {[](json& d) { d["threads"] = -2; }, "threads"},
       {[](json& d) { d["snap_max_odd"] = 2147483647; }, "snap_max_odd"},
+      {[](json& d) { d["space"]["bounds"] = {{"K1", {{"lower", 1}, {"upper", 1.5}}}}; }, "start value of K1"},
+      {[](json& d) { d["cost"]["aggregation"] = "worst"; }, "pipeline[1].algorithm"},
       {[](json& d) { d["controller"] = "pid"; }, "controller"},
   };
   for (const auto& [edit, field] : cases) {

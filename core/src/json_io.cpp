@@ -55,7 +55,11 @@ json read_json_file(const std::string& path) {
 void write_file_atomic(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
   const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  std::error_code dir_error;
+  if (target.has_parent_path()) fs::create_directories(target.parent_path(), dir_error);
+  if (dir_error)
+    throw InputError(path + ": cannot create directory " + target.parent_path().string() + ": " +
+                     dir_error.message());
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

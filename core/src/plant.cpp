@@ -53,8 +53,17 @@ struct PlantIntegrator::Impl {
   }
 
   static void on_error(int, const char* module, const char* function, char* msg, void* user) {
-    static_cast<Impl*>(user)->last_error =
-        std::string(module ? module : "") + "." + (function ? function : "") + ": " + msg;
+    try {
+      static_cast<Impl*>(user)->last_error = std::string(module ? module : "") + "." +
+                                             (function ? function : "") + ": " + (msg ? msg : "");
+    } catch (...) {  // nothing may unwind into SUNDIALS
+    }
+  }
+
+  ~Impl() {  // also runs when the constructor below throws half-way
+    if (mem) ARKStepFree(&mem);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
   }
 };
 
@@ -64,9 +73,10 @@ PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOption
   Impl& s = *impl_;
   if (SUNContext_Create(nullptr, &s.ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
   s.y = N_VNew_Serial(2 * kDof, s.ctx);
+  if (!s.y) throw std::runtime_error("N_VNew_Serial failed");
   N_VConst(0.0, s.y);
   s.mem = ARKStepCreate(&Impl::rhs, nullptr, 0.0, s.y, s.ctx);
-  if (!s.y || !s.mem) throw std::runtime_error("ARKStepCreate failed");
+  if (!s.mem) throw std::runtime_error("ARKStepCreate failed");
   ARKStepSetUserData(s.mem, &s);
   ARKStepSetErrHandlerFn(s.mem, &Impl::on_error, &s);  // never print to stderr
   if (options.method == IntegratorMethod::rk4) {
@@ -86,12 +96,7 @@ PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOption
   }
 }
 
-PlantIntegrator::~PlantIntegrator() {
-  if (!impl_) return;
-  ARKStepFree(&impl_->mem);
-  N_VDestroy(impl_->y);
-  SUNContext_Free(&impl_->ctx);
-}
+PlantIntegrator::~PlantIntegrator() = default;
 
 bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
   Impl& s = *impl_;

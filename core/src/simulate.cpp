@@ -206,6 +206,11 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
     in.qdd_d = ref.qdd[k];
     in.tau_d_known = ex.disturbance.known_to_controller ? tau_d : Vec6::Zero();
     controller.compute(in, ref.dt, out);
+    if (!out.tau_cmd.allFinite() || !out.s.allFinite()) {  // e.g. absurd gains overflow
+      res.status = RunStatus::diverged;
+      res.reason = "the controller produced a non-finite torque at t = " + std::to_string(t) + " s";
+      break;
+    }
 
     tr.t.push_back(t);
     tr.q.push_back(q);

@@ -1,6 +1,7 @@
 #include "smctune/cost.hpp"
 
 #include <cmath>
+#include <exception>
 
 #include <omp.h>
 
@@ -176,16 +177,17 @@ CostBreakdown ScenarioSet::evaluate(const Gains& gains) const {
   const int n = static_cast<int>(scenarios_.size());
   CostBreakdown out;
   out.scenarios.resize(n);
+  std::vector<std::exception_ptr> errors(n);  // an exception must not leave the parallel region
   // One run per scenario, in parallel; each thread reuses its own trace buffers. Results land at
   // their scenario's index and are reduced below in index order: thread-count independent.
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n; ++i) try {
     thread_local Trace trace;
     const PreparedExperiment& px = scenarios_[i]->px;
     const SimResult r = simulate(px, gains, trace);
     ScenarioCost& c = out.scenarios[i];
     const CostWeights& w = weights_;
-    const double T = px.reference.t.back();
+    const double T = static_cast<double>(px.reference.size()) * px.reference.dt;  // = metrics.duration
     c.label = scenarios_[i]->label;
     c.status = r.status;
     c.t_end = r.t_end;
@@ -196,7 +198,11 @@ CostBreakdown ScenarioSet::evaluate(const Gains& gains) const {
     c.saturation = w.saturation * r.metrics.saturation_time_any / T;
     c.divergence = r.status == RunStatus::diverged ? w.divergence * (1 + (T - r.t_end) / T) : 0.0;
     c.total = c.tracking + c.chattering + c.effort + c.saturation + c.divergence;
+  } catch (...) {
+    errors[i] = std::current_exception();
   }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   if (aggregation_ == Aggregation::worst) {
     const ScenarioCost* worst = &out.scenarios[0];
     for (const ScenarioCost& c : out.scenarios)

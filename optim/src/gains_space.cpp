@@ -111,6 +111,15 @@ GainsSpace::GainsSpace(ControllerKind kind, ParameterSpace space, Gains base,
       set_value(g, p.name, v);
       validate_gains(g, "space bound of " + p.name);
     }
+    // the start must be a point of the space, or the search would silently start elsewhere
+    const double start = get_value(base_, p.name);
+    if (!(start >= p.lower && start <= p.upper))
+      throw InputError("start value of " + p.name + " (" + std::to_string(start) +
+                       ") lies outside its bounds [" + std::to_string(p.lower) + ", " +
+                       std::to_string(p.upper) + "]");
+    if (r.vec && joint < 0 && !(r.vec->array() == (*r.vec)[0]).all())
+      throw InputError("start gains differ between joints for " + p.name +
+                       ", which is tuned as one value (list it in per_joint)");
   }
 }
 
@@ -128,18 +137,8 @@ Eigen::VectorXd GainsSpace::extract(const Gains& gains) const {
 }
 
 GainsSpace default_gains_space(ControllerKind kind, const std::vector<std::string>& per_joint) {
-  std::vector<Parameter> params;
-  for (const Parameter& p : default_parameters(kind)) {
-    if (p.name == "eps") continue;  // a regularisation, not a design gain; tune only on request
-    bool expand = false;
-    for (const std::string& j : per_joint) expand = expand || j == p.name;
-    if (!expand) {
-      params.push_back(p);
-      continue;
-    }
-    for (int i = 0; i < kDof; ++i) params.push_back({p.name + "[" + std::to_string(i) + "]", p.lower, p.upper, p.scale});
-  }
-  return GainsSpace(kind, ParameterSpace(params), paper_gains(kind), per_joint);
+  return gains_space_from_json(json{{"per_joint", per_joint}}, kind, paper_gains(kind), "default space",
+                               "space");
 }
 
 GainsSpace gains_space_from_json(const json& node, ControllerKind kind, const Gains& base,
@@ -209,10 +208,15 @@ GainsSpace gains_space_from_json(const json& node, ControllerKind kind, const Ga
 }
 
 json to_json(const GainsSpace& s) {
-  json params = json::array();
-  for (const Parameter& p : s.space().parameters())
-    params.push_back({{"name", p.name}, {"lower", p.lower}, {"upper", p.upper}, {"scale", to_string(p.scale)}});
-  return {{"controller", to_string(s.kind())}, {"per_joint", s.per_joint()}, {"parameters", params}};
+  // the job-file form, so that a recorded job can be run again
+  json tune = json::array(), bounds = json::object();
+  for (const Parameter& p : s.space().parameters()) {
+    const std::string gain = split_name(p.name).first;
+    if (bounds.contains(gain)) continue;  // the other joints of a per-joint gain
+    tune.push_back(gain);
+    bounds[gain] = {{"lower", p.lower}, {"upper", p.upper}, {"scale", to_string(p.scale)}};
+  }
+  return {{"per_joint", s.per_joint()}, {"tune", tune}, {"bounds", bounds}};
 }
 
 OddRatio nearest_odd_ratio(double r, bool above_one, int max_odd) {

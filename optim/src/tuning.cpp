@@ -28,22 +28,30 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   j.name = r.get_string("name", j.name);
   const ControllerKind kind =
       controller_kind_from_string(r.get_string("controller", "smc-ierl"), source, "controller");
+  // start: "paper", a gains file or tuned result, or a gains object written inline
   Gains start = paper_gains(kind);
-  const std::string start_name = r.get_string("start", "paper");
-  if (start_name != "paper") {
-    const json g = read_json_file(start_name);
-    start = gains_from_json(g.contains("tuned") ? g.at("tuned") : g, start_name);
-    if (start.kind != kind)
-      fail(source, "start", "gains are for another controller (" + std::string(to_string(start.kind)) + ")",
-           "\"" + start_name + "\"");
+  if (r.has("start") && r.node().at("start").is_object()) {
+    start = gains_from_json(r.node().at("start"), source + " (start)");
+  } else if (const std::string name = r.get_string("start", "paper"); name != "paper") {
+    const json g = read_json_file(name);
+    start = gains_from_json(g.is_object() && g.contains("tuned") ? g.at("tuned") : g, name);
   }
+  if (start.kind != kind)
+    fail(source, "start", "gains are for another controller", to_string(start.kind));
   j.space = gains_space_from_json(r.has("space") ? r.node().at("space") : json::object(), kind, start,
                                   source, "space");
   j.cost = cost_spec_from_json(r.node().contains("cost") ? r.node().at("cost") : json(), source, "cost");
   const json& stages = r.array("pipeline");
   if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
-  for (std::size_t i = 0; i < stages.size(); ++i)
-    j.pipeline.push_back(stage_options_from_json(stages[i], source, "pipeline[" + std::to_string(i) + "]"));
+  for (std::size_t i = 0; i < stages.size(); ++i) {
+    const std::string field = "pipeline[" + std::to_string(i) + "]";
+    j.pipeline.push_back(stage_options_from_json(stages[i], source, field));
+    if (j.pipeline.back().algorithm == Algorithm::ceres && j.cost.aggregation == Aggregation::worst)
+      fail(source, field + ".algorithm",
+           "ceres minimises a sum of squares (the mean cost); use an NLopt stage with "
+           "\"aggregation\": \"worst\"",
+           "\"ceres\"");
+  }
   const long long threads = r.get_integer("threads", j.threads);
   if (threads < 0 || threads > 1024)
     fail(source, "threads", "must be in [0, 1024] (0: all cores)", static_cast<double>(threads));
@@ -51,9 +59,8 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   j.checkpoint_every = r.get_integer("checkpoint_every", j.checkpoint_every);
   if (j.checkpoint_every <= 0) fail(source, "checkpoint_every", "must be > 0", static_cast<double>(j.checkpoint_every));
   const long long snap = r.get_integer("snap_max_odd", j.snap_max_odd);
-  j.snap_max_odd = static_cast<int>(std::max(-1LL, std::min(snap, 100000LL)));
-  if (j.snap_max_odd < 3 || j.snap_max_odd > 199)
-    fail(source, "snap_max_odd", "must be in [3, 199]", static_cast<double>(j.snap_max_odd));
+  if (snap < 3 || snap > 199) fail(source, "snap_max_odd", "must be in [3, 199]", static_cast<double>(snap));
+  j.snap_max_odd = static_cast<int>(snap);
   j.out_dir = r.get_string("out_dir", j.out_dir);
   return j;
 }
@@ -61,11 +68,10 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
 json to_json(const JobConfig& j) {
   json stages = json::array();
   for (const StageOptions& s : j.pipeline) stages.push_back(to_json(s));
-  json space = to_json(j.space);
   return {{"name", j.name},
           {"controller", to_string(j.space.kind())},
-          {"start_gains", to_json(j.space.base())},
-          {"space", space},
+          {"start", to_json(j.space.base())},
+          {"space", to_json(j.space)},
           {"cost", to_json(j.cost)},
           {"pipeline", stages},
           {"threads", j.threads},
@@ -95,6 +101,13 @@ Checkpoint checkpoint_from_json(const json& node, const std::string& source) {
     c.best_u[static_cast<Eigen::Index>(i)] = r.number_at(u[i], "checkpoint.best_u[" + std::to_string(i) + "]");
   c.best_cost = r.get_number("best_cost");
   for (const json& s : r.array("stages_done")) c.stages_done.push_back(s);
+  if (c.stage < 0) fail(source, "checkpoint.stage", "must be >= 0", c.stage);
+  if (c.stage_evaluations < 0 || c.evaluations < c.stage_evaluations)
+    fail(source, "checkpoint.stage_evaluations", "must be in [0, evaluations]",
+         static_cast<double>(c.stage_evaluations));
+  for (Eigen::Index i = 0; i < c.best_u.size(); ++i)
+    if (!(c.best_u[i] >= 0 && c.best_u[i] <= 1))
+      fail(source, "checkpoint.best_u[" + std::to_string(i) + "]", "must be in [0, 1]", c.best_u[i]);
   return c;
 }
 
@@ -126,6 +139,9 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
     if (cp.best_u.size() != space.size())
       throw InputError("checkpoint: best_u has " + std::to_string(cp.best_u.size()) +
                        " entries, the space has " + std::to_string(space.size()));
+    if (cp.stage > static_cast<int>(job.pipeline.size()))
+      throw InputError("checkpoint: stage " + std::to_string(cp.stage) + " is beyond the pipeline's " +
+                       std::to_string(job.pipeline.size()) + " stages");
   }
   const double seconds_offset = cp.seconds;
 
@@ -159,6 +175,10 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
       cp.best_cost = r.best_cost;
       cp.best_u = clamp_unit(r.best_u);
     }
+    if (r.interrupted) {  // the checkpoint a resume needs: this stage, unfinished, and the best so far
+      if (hooks.on_checkpoint) hooks.on_checkpoint(cp);
+      out.interrupted = true;
+    }
     cp.stages_done.push_back({{"stage", s},
                               {"algorithm", to_string(opt.algorithm)},
                               {"evaluations", r.evaluations},
@@ -166,10 +186,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
                               {"best_cost", r.best_cost},
                               {"termination", r.termination},
                               {"interrupted", r.interrupted}});
-    if (r.interrupted) {
-      out.interrupted = true;
-      break;
-    }
+    if (r.interrupted) break;
     cp.stage = s + 1;
     cp.stage_evaluations = 0;
     if (hooks.on_checkpoint) hooks.on_checkpoint(cp);
