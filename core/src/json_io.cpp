@@ -32,6 +32,21 @@ std::string shown(const json& v) {
 }
 }  // namespace
 
+std::string format_values(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << '[';
+  for (Eigen::Index i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
+  os << ']';
+  return os.str();
+}
+
+std::string format_matrix(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  std::string s = "[";
+  for (Eigen::Index r = 0; r < m.rows(); ++r) s += (r ? ", " : "") + format_values(m.row(r).transpose());
+  return s + "]";
+}
+
 json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
 }

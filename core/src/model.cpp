@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sstream>
 
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
@@ -17,37 +16,19 @@ namespace {
 
 using nlohmann::json;
 
-std::string vec_str(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  std::ostringstream os;
-  os.precision(10);
-  os << '[';
-  for (Eigen::Index i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
-  os << ']';
-  return os.str();
-}
-
-std::string mat_str(const Mat3& m) {
-  std::ostringstream os;
-  os.precision(10);
-  os << '[';
-  for (int r = 0; r < 3; ++r) os << (r ? ", " : "") << vec_str(m.row(r).transpose());
-  os << ']';
-  return os.str();
-}
-
 void check_inertia(const std::string& source, const std::string& field, const Mat3& I) {
   const double scale = I.cwiseAbs().maxCoeff();
-  if (!I.allFinite()) fail(source, field, "must be finite", mat_str(I));
+  if (!I.allFinite()) fail(source, field, "must be finite", format_matrix(I));
   if ((I - I.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(scale, 1e-300))
-    fail(source, field, "must be symmetric", mat_str(I));
+    fail(source, field, "must be symmetric", format_matrix(I));
   const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Mat3>(I, Eigen::EigenvaluesOnly)
                                 .eigenvalues();  // ascending
   if (!(e[0] > 0)) fail(source, field, "must be positive definite (principal moments " +
-                                           vec_str(e) + ")", mat_str(I));
+                                           format_values(e) + ")", format_matrix(I));
   // the largest principal moment cannot exceed the sum of the other two (physical rigid body)
   if (e[2] > (e[0] + e[1]) * (1 + 1e-9))
-    fail(source, field, "breaks the triangle inequality of principal moments " + vec_str(e),
-         mat_str(I));
+    fail(source, field, "breaks the triangle inequality of principal moments " + format_values(e),
+         format_matrix(I));
 }
 
 }  // namespace
@@ -62,7 +43,7 @@ void RobotParams::validate(const std::string& source) const {
     if (!std::isfinite(L.a)) fail(source, "dh.a" + j, "must be finite", L.a);
     if (!std::isfinite(L.alpha)) fail(source, "dh.alpha" + j, "must be finite", L.alpha);
     if (!(L.mass > 0) || !std::isfinite(L.mass)) fail(source, p + ".mass", "must be > 0", L.mass);
-    if (!L.com.allFinite()) fail(source, p + ".com", "must be finite", vec_str(L.com));
+    if (!L.com.allFinite()) fail(source, p + ".com", "must be finite", format_values(L.com));
     check_inertia(source, p + ".inertia", L.inertia);
   }
   auto check_vec = [&](const std::string& field, const Vec6& v, bool positive) {
@@ -87,8 +68,8 @@ void RobotParams::validate(const std::string& source) const {
                               armature[i]);
   if (!std::isfinite(payload.mass) || payload.mass < 0)
     fail(source, "payload.mass", "must be >= 0", payload.mass);
-  if (!payload.com.allFinite()) fail(source, "payload.com", "must be finite", vec_str(payload.com));
-  if (!gravity.allFinite()) fail(source, "gravity", "must be finite", vec_str(gravity));
+  if (!payload.com.allFinite()) fail(source, "payload.com", "must be finite", format_values(payload.com));
+  if (!gravity.allFinite()) fail(source, "gravity", "must be finite", format_values(gravity));
 }
 
 RobotParams robot_params_from_json(const json& doc, const std::string& source) {

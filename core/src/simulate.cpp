@@ -151,19 +151,18 @@ PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source)
 
 Disturbance::Disturbance(const DisturbanceSpec& spec) : spec_(spec), rng_(spec.seed) {}
 
-double Disturbance::uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
 
 Vec6 Disturbance::next() {
   Vec6 d;
   for (int i = 0; i < kDof; ++i) {
     double x;
     if (spec_.distribution == DisturbanceDistribution::uniform) {
-      x = uniform();
+      x = uniform01(rng_);
     } else if (has_spare_) {
       x = spare_normal_;
       has_spare_ = false;
     } else {  // Box-Muller on portable uniforms (std::normal_distribution is not portable)
-      const double u1 = 1.0 - uniform(), u2 = uniform();
+      const double u1 = 1.0 - uniform01(rng_), u2 = uniform01(rng_);
       const double r = std::sqrt(-2.0 * std::log(u1)), a = 2 * 3.14159265358979323846 * u2;
       x = r * std::cos(a);
       spare_normal_ = r * std::sin(a);

@@ -34,23 +34,6 @@ std::string vec3_str(const Vec3& p) {
   return "[" + num(p.x(), "%.4g") + ", " + num(p.y(), "%.4g") + ", " + num(p.z(), "%.4g") + "]";
 }
 
-std::string vec_str(const Vec6& v) {
-  std::string s = "[";
-  for (int i = 0; i < kDof; ++i) s += (i ? ", " : "") + num(v[i]);
-  return s + "]";
-}
-
-std::string mat_str(const Mat3& m) {
-  std::string s = "[";
-  for (int r = 0; r < 3; ++r)
-    s += std::string(r ? ", " : "") + "[" + num(m(r, 0)) + ", " + num(m(r, 1)) + ", " +
-         num(m(r, 2)) + "]";
-  return s + "]";
-}
-
-/// Portable U(0, 1) from the top 53 bits (std::uniform_real_distribution is implementation-defined).
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
 /// Offsets U(0, amplitude) at knots t_j = j * period, linearly interpolated. Knots are drawn lazily
 /// as time advances, so `at` must be called with non-decreasing t.
 class PathNoise {
@@ -212,10 +195,10 @@ void ReferenceSpec::validate(const std::string& source, const std::string& prefi
   if (path.direction != 1 && path.direction != -1)
     fail(source, pp + ".direction", "must be 1 or -1", std::to_string(path.direction));
   const Mat3& R = path.orientation;
-  if (!R.allFinite()) fail(source, pp + ".orientation", "must be finite", mat_str(R));
+  if (!R.allFinite()) fail(source, pp + ".orientation", "must be finite", format_matrix(R));
   if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
       std::abs(R.determinant() - 1) > 1e-9)
-    fail(source, pp + ".orientation", "must be a rotation matrix (orthonormal, det 1)", mat_str(R));
+    fail(source, pp + ".orientation", "must be a rotation matrix (orthonormal, det 1)", format_matrix(R));
   check_finite(source, pp + ".noise.amplitude", path.noise_amplitude);
   if (path.noise_amplitude < 0)
     fail(source, pp + ".noise.amplitude", "must be >= 0", path.noise_amplitude);
@@ -225,7 +208,7 @@ void ReferenceSpec::validate(const std::string& source, const std::string& prefi
   if (filter.order < 2 || filter.order > kMaxOrder)
     fail(source, fp + ".order", "must be an integer in 2..6", std::to_string(filter.order));
 
-  if (!q_start.allFinite()) fail(source, top("q_start"), "must be finite", vec_str(q_start));
+  if (!q_start.allFinite()) fail(source, top("q_start"), "must be finite", format_values(q_start));
   check_positive(source, top("duration"), duration);
   check_positive(source, top("dt"), dt);
   if (dt > duration) fail(source, top("dt"), "must not exceed duration " + num(duration), dt);

@@ -15,6 +15,10 @@ namespace smctune {
 [[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
                        double value);
 
+/// Values for error messages: "[1, 2, 3]" and "[[..], [..], [..]]" (10 significant digits).
+std::string format_values(const Eigen::Ref<const Eigen::VectorXd>& v);
+std::string format_matrix(const Eigen::Ref<const Eigen::MatrixXd>& m);
+
 /// A vector as a JSON array of numbers, and a matrix as an array of rows.
 nlohmann::json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v);
 nlohmann::json mat_json(const Eigen::Ref<const Eigen::MatrixXd>& m);

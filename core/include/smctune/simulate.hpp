@@ -98,7 +98,6 @@ class Disturbance {
   Vec6 next();
 
  private:
-  double uniform();  ///< portable U[0,1) from the 53 high bits of mt19937_64
   DisturbanceSpec spec_;
   std::mt19937_64 rng_;
   double spare_normal_ = 0;

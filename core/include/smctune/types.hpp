@@ -2,6 +2,7 @@
 // Fixed-size linear-algebra types for the 6-DOF arm and the error type of every user-facing check.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -15,6 +16,10 @@ using Vec6 = Eigen::Matrix<double, kDof, 1>;
 using Mat6 = Eigen::Matrix<double, kDof, kDof>;
 using Jacobian = Eigen::Matrix<double, 6, kDof>;  ///< rows: linear (3) then angular (3), base frame
 using Pose = Eigen::Isometry3d;
+
+/// Portable U[0,1) from the 53 high bits of a 64-bit Mersenne twister (whose output the C++ standard
+/// fixes; std::uniform_real_distribution's is implementation-defined). Every seeded draw uses this.
+inline double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 /// Bad user input (file, field, value). The message is one line and names all three; the CLI prints
 /// it as is and exits with code 2.
