@@ -131,7 +131,7 @@ int run_model(const ModelArgs& args) {
 int run_simulate(const SimulateArgs& args) {
   const Gains gains =
       args.gains_file.empty()
-          ? paper_gains(controller_kind_from_string(args.controller, "--controller", "value"))
+          ? paper_gains(controller_kind_from_string(args.controller, "smctune simulate", "--controller"))
           : load_gains(args.gains_file);
   const PreparedExperiment px = prepare(args.experiment);
   const Run r = run_one(px, gains);
