@@ -30,7 +30,6 @@ namespace {
 using namespace smctune;
 
 constexpr int kPool = 256;  // power of two: the index wraps with a mask
-constexpr double kPi = 3.14159265358979323846;
 
 struct State {
   Vec6 q, dq, qdd, tau;

@@ -20,7 +20,6 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-constexpr double kPi = 3.14159265358979323846;
 
 Vec6 joint_vector(const std::vector<double>& v, const std::string& flag) {
   if (v.size() != static_cast<std::size_t>(kDof))
@@ -70,13 +69,13 @@ PreparedExperiment prepare(const std::string& name_or_path) {
   return PreparedExperiment(load_experiment(name_or_path), name_or_path);
 }
 
+}  // namespace
+
 std::string fmt(const char* format, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, format, v);
   return buf;
 }
-
-}  // namespace
 
 Gains load_gains(const std::string& path) {
   const json doc = read_json_file(path);
@@ -108,9 +107,7 @@ std::string trace_csv(const Trace& tr) {
 int run_model(const ModelArgs& args) {
   const RobotModel model(resolve_robot_params(args.params));
   // default: the paper's initial configuration, read as CoppeliaSim angles (docs/MODEL.md)
-  const Vec6 q = args.q.empty()
-                     ? (Vec6() << 0, 11 * kPi / 18, 5 * kPi / 6, -kPi / 2, kPi / 2, 0).finished()
-                     : joint_vector(args.q, "--q");
+  const Vec6 q = args.q.empty() ? paper_initial_configuration() : joint_vector(args.q, "--q");
   Workspace ws;
   const Pose T = tool_pose(model, q);
   json out = {{"parameter_set", to_json(model.params())},

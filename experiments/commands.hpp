@@ -54,6 +54,9 @@ int run_verify(const VerifyArgs& args);
 /// under "tuned".
 Gains load_gains(const std::string& path);
 
+/// printf-style formatting of one number.
+std::string fmt(const char* format, double v);
+
 /// The time series of a run as CSV: one row per control sample.
 std::string trace_csv(const Trace& trace);
 

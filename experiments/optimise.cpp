@@ -53,12 +53,6 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
-std::string fmt(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
-
 /// Before/after table of a job's tuning (and held-out) scenarios.
 std::string table(const CostBreakdown& before, const CostBreakdown& after, const char* title) {
   std::ostringstream os;

@@ -16,7 +16,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct LawFixture : ::testing::Test {
   RobotModel model{resolve_robot_params("paper")};

@@ -14,7 +14,6 @@ using namespace smctune;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct States {
   explicit States(unsigned seed) : rng(seed) {}

@@ -31,7 +31,6 @@
 namespace smctune {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTol = 1e-9;
 constexpr int kStates = 200;
 

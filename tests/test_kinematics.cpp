@@ -11,7 +11,6 @@ using namespace smctune;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Vec6 random_q(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-kPi, kPi);

@@ -16,7 +16,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 /// A trace of n samples with every signal zero.
 Trace zero_trace(std::size_t n, double dt = 1e-3) {

@@ -20,7 +20,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Vec6 paper_q0() {
   Vec6 q;

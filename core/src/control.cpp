@@ -47,7 +47,6 @@ class ModelBasedController : public Controller {
 class Ctc final : public ModelBasedController {
  public:
   Ctc(const RobotModel& model, const CtcGains& g) : ModelBasedController(model), g_(g) {}
-  ControllerKind kind() const override { return ControllerKind::ctc; }
   void reset() override { integral_.setZero(); }
   void compute(const ControlInput& in, double dt, ControlOutput& out) override {
     const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
@@ -67,7 +66,6 @@ class Ctc final : public ModelBasedController {
 class SmcErl final : public ModelBasedController {
  public:
   SmcErl(const RobotModel& model, const SmcErlGains& g) : ModelBasedController(model), g_(g) {}
-  ControllerKind kind() const override { return ControllerKind::smc_erl; }
   void compute(const ControlInput& in, double, ControlOutput& out) override {
     const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
     Vec6 v;
@@ -88,7 +86,6 @@ class SmcIerl final : public ModelBasedController {
  public:
   SmcIerl(const RobotModel& model, const SmcIerlGains& g)
       : ModelBasedController(model), g_(g), h_(g.h()), log_eps_(std::log(g.eps)) {}
-  ControllerKind kind() const override { return ControllerKind::smc_ierl; }
   void compute(const ControlInput& in, double, ControlOutput& out) override {
     const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
     Vec6 v;
@@ -169,6 +166,14 @@ void SmcIerlGains::validate(const std::string& source) const {
          delta);
 }
 
+void Gains::validate(const std::string& source) const {
+  switch (kind) {
+    case ControllerKind::ctc: ctc.validate(source); break;
+    case ControllerKind::smc_erl: smc_erl.validate(source); break;
+    case ControllerKind::smc_ierl: smc_ierl.validate(source); break;
+  }
+}
+
 Gains gains_from_json(const json& doc, const std::string& source) {
   JsonReader r(doc, source);
   r.allow_keys({"controller", "gains", "note"});
@@ -182,7 +187,6 @@ Gains gains_from_json(const json& doc, const std::string& source) {
       c.kp = k.get_joint_values("Kp", c.kp);
       c.kd = k.get_joint_values("Kd", c.kd);
       c.ki = k.get_joint_values("Ki", c.ki);
-      c.validate(source);
       break;
     }
     case ControllerKind::smc_erl: {
@@ -191,7 +195,6 @@ Gains gains_from_json(const json& doc, const std::string& source) {
       c.k3 = k.get_joint_values("K3", c.k3);
       c.k1 = k.get_joint_values("K1", c.k1);
       c.k2 = k.get_joint_values("K2", c.k2);
-      c.validate(source);
       break;
     }
     case ControllerKind::smc_ierl: {
@@ -207,10 +210,10 @@ Gains gains_from_json(const json& doc, const std::string& source) {
       c.delta = k.get_number("Delta", c.delta);
       c.alpha_beta = k.get_number("alpha_over_beta", c.alpha_beta);
       c.eps = k.get_number("eps", c.eps);
-      c.validate(source);
       break;
     }
   }
+  g.validate(source);
   return g;
 }
 

@@ -145,6 +145,28 @@ long long JsonReader::get_integer(const char* key, long long fallback) const {
   return has(key) ? get_integer(key) : fallback;
 }
 
+long long JsonReader::get_integer_in(const char* key, long long fallback, long long lo,
+                                     long long hi) const {
+  const long long v = get_integer(key, fallback);
+  if (v < lo || v > hi)
+    fail(source_, field(key), "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+         std::to_string(v));
+  return v;
+}
+
+std::uint64_t JsonReader::get_seed(const char* key, std::uint64_t fallback) const {
+  if (!has(key)) return fallback;
+  const json& v = required(key);
+  if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
+    fail(source_, field(key), "must be a non-negative integer (at most 2^64-1)", shown(v));
+  return v.get<std::uint64_t>();
+}
+
+bool JsonReader::get_bool(const char* key) const {
+  required(key);
+  return get_bool(key, false);
+}
+
 bool JsonReader::get_bool(const char* key, bool fallback) const {
   if (!has(key)) return fallback;
   const json& v = required(key);

@@ -7,7 +7,6 @@
 namespace smctune {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 double wrap(double x) {
   const double r = x - 2 * kPi * std::nearbyint(x / (2 * kPi));  // about [-pi, pi]
@@ -27,8 +26,6 @@ Pose dh_transform(const RobotModel& model, int i, double q) {
   A.translation() << L.a * c, L.a * s, L.d;
   return A;
 }
-
-bool near(double x, double target) { return std::abs(x - target) < 1e-12; }
 
 }  // namespace
 
@@ -70,12 +67,9 @@ Jacobian geometric_jacobian(const RobotModel& model, const Vec6& q) {
 }
 
 bool has_ur_structure(const RobotModel& model) {
+  // the model's own structure test, plus the lengths the closed form divides by
   const auto& L = model.params().links;
-  const double h = kPi / 2;
-  return near(L[1].d, 0) && near(L[2].d, 0) && near(L[0].a, 0) && near(L[3].a, 0) &&
-         near(L[4].a, 0) && near(L[5].a, 0) && near(L[0].alpha, h) && near(L[1].alpha, 0) &&
-         near(L[2].alpha, 0) && near(L[3].alpha, h) && near(L[4].alpha, -h) &&
-         near(L[5].alpha, 0) && !near(L[1].a, 0) && !near(L[2].a, 0) && !near(L[5].d, 0);
+  return model.ur_structure() && L[1].a != 0 && L[2].a != 0 && L[5].d != 0;
 }
 
 SingularityMeasures singularity_measures(const RobotModel& model, const Vec6& q) {

@@ -141,11 +141,6 @@ void hf_power_share(const std::vector<Vec6>& tau, double dt, double cutoff_hz, M
   m.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
 }
 
-bool required_bool(const JsonReader& r, const char* key) {
-  if (!r.has(key)) fail(r.source(), r.field(key), "is required", "nothing");
-  return r.get_bool(key, false);
-}
-
 }  // namespace
 
 void MetricOptions::validate(const std::string& source) const {
@@ -316,7 +311,7 @@ Metrics metrics_from_json(const json& node, const std::string& source) {
     m.tool_variance = o.get_number("variance");
     m.tool_max = o.get_number("max");
     m.tool_convergence_time = o.get_number("convergence_time");
-    m.tool_converged = required_bool(o, "converged");
+    m.tool_converged = o.get_bool("converged");
   }
   {
     const JsonReader o = r.object("joint_error");

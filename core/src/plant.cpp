@@ -98,6 +98,8 @@ PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOption
 
 PlantIntegrator::~PlantIntegrator() = default;
 
+long PlantIntegrator::rhs_evaluations() const { return impl_->rhs_evals; }
+
 bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
   Impl& s = *impl_;
   s.tau = tau;
@@ -114,7 +116,6 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   if (flag == ARK_SUCCESS) flag = ARKStepSetStopTime(s.mem, t1);
   realtype tret = t0;
   if (flag == ARK_SUCCESS) flag = ARKStepEvolve(s.mem, t1, s.y, &tret, ARK_NORMAL);
-  rhs_evals_ = s.rhs_evals;
   if (flag != ARK_SUCCESS && flag != ARK_TSTOP_RETURN) {
     error_ = "SUNDIALS ARKStep failed (flag " + std::to_string(flag) + ") at t = " +
              std::to_string(tret) + (s.last_error.empty() ? "" : ": " + s.last_error);

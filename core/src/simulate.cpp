@@ -81,9 +81,7 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
     else if (dist == "normal") s.distribution = DisturbanceDistribution::normal;
     else fail(source, "disturbance.distribution", "must be \"uniform\" or \"normal\"",
               "\"" + dist + "\"");
-    const long long seed = d.get_integer("seed", static_cast<long long>(s.seed));
-    if (seed < 0) fail(source, "disturbance.seed", "must be >= 0", static_cast<double>(seed));
-    s.seed = static_cast<std::uint64_t>(seed);
+    s.seed = d.get_seed("seed", s.seed);
     s.known_to_controller = d.get_bool("known_to_controller", s.known_to_controller);
   }
   e.initial_error = r.get_joint_values("initial_error", e.initial_error);
@@ -96,10 +94,7 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
     else if (method == "adaptive") o.method = IntegratorMethod::adaptive;
     else fail(source, "simulation.integrator", "must be \"rk4\" or \"adaptive\"",
               "\"" + method + "\"");
-    const long long substeps = s.get_integer("substeps", o.substeps);
-    if (substeps < 1 || substeps > 1000)
-      fail(source, "simulation.substeps", "must be in [1, 1000]", static_cast<double>(substeps));
-    o.substeps = static_cast<int>(substeps);
+    o.substeps = static_cast<int>(s.get_integer_in("substeps", o.substeps, 1, 1000));
     o.rtol = s.get_number("rtol", o.rtol);
     o.atol = s.get_number("atol", o.atol);
     o.validate(source);
@@ -163,7 +158,7 @@ Vec6 Disturbance::next() {
       has_spare_ = false;
     } else {  // Box-Muller on portable uniforms (std::normal_distribution is not portable)
       const double u1 = 1.0 - uniform01(rng_), u2 = uniform01(rng_);
-      const double r = std::sqrt(-2.0 * std::log(u1)), a = 2 * 3.14159265358979323846 * u2;
+      const double r = std::sqrt(-2.0 * std::log(u1)), a = 2 * kPi * u2;
       x = r * std::cos(a);
       spare_normal_ = r * std::sin(a);
       has_spare_ = true;

@@ -15,7 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxOrder = 6;
 /// Upper bound on samples (and noise knots) so a mistyped dt cannot exhaust memory or time.
 constexpr double kMaxSamples = 1e7;
@@ -259,12 +258,7 @@ ReferenceSpec reference_spec_from_json(const json& node, const std::string& sour
       n.allow_keys({"amplitude", "period", "seed"});
       ps.noise_amplitude = n.get_number("amplitude", ps.noise_amplitude);
       ps.noise_period = n.get_number("period", ps.noise_period);
-      if (n.has("seed")) {
-        const json& v = n.node().at("seed");
-        if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
-          fail(source, n.field("seed"), "must be an integer in 0..2^64-1", v.dump());
-        ps.noise_seed = v.get<std::uint64_t>();
-      }
+      ps.noise_seed = n.get_seed("seed", ps.noise_seed);
     }
   }
   if (r.has("filter")) {
@@ -294,11 +288,6 @@ ReferenceSpec reference_spec_from_json(const json& node, const std::string& sour
 
 json to_json(const ReferenceSpec& s) {
   const PathSpec& p = s.path;
-  json orientation = json::array();
-  for (int r = 0; r < 3; ++r)
-    orientation.push_back({p.orientation(r, 0), p.orientation(r, 1), p.orientation(r, 2)});
-  json q = json::array();
-  for (int i = 0; i < kDof; ++i) q.push_back(s.q_start[i]);
   return {
       {"path",
        {{"shape", to_string(p.shape)},
@@ -311,10 +300,10 @@ json to_json(const ReferenceSpec& s) {
         {"start_angle", p.start_angle},
         {"direction", p.direction},
         {"orientation_from_start", p.orientation_from_start},
-        {"orientation", orientation},
+        {"orientation", mat_json(p.orientation)},
         {"noise", {{"amplitude", p.noise_amplitude}, {"period", p.noise_period}, {"seed", p.noise_seed}}}}},
       {"filter", {{"cutoff_hz", s.filter.cutoff_hz}, {"order", s.filter.order}}},
-      {"q_start", q},
+      {"q_start", vec_json(s.q_start)},
       {"duration", s.duration},
       {"dt", s.dt},
       {"singularity",

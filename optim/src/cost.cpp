@@ -41,9 +41,7 @@ ScenarioSpec scenario_from_json(const json& node, const std::string& source, con
   s.experiment = r.get_string("experiment");
   auto seed = [&](const char* key) -> std::optional<std::uint64_t> {
     if (!r.has(key)) return std::nullopt;
-    const long long v = r.get_integer(key);
-    if (v < 0) fail(source, r.field(key), "must be >= 0", static_cast<double>(v));
-    return static_cast<std::uint64_t>(v);
+    return r.get_seed(key, 0);
   };
   s.disturbance_seed = seed("disturbance_seed");
   s.noise_seed = seed("noise_seed");

@@ -66,14 +66,6 @@ double get_value(const Gains& g, const std::string& name) {
   return r.scalar ? *r.scalar : (*r.vec)[joint >= 0 ? joint : 0];
 }
 
-void validate_gains(const Gains& g, const std::string& source) {
-  switch (g.kind) {
-    case ControllerKind::ctc: g.ctc.validate(source); break;
-    case ControllerKind::smc_erl: g.smc_erl.validate(source); break;
-    case ControllerKind::smc_ierl: g.smc_ierl.validate(source); break;
-  }
-}
-
 }  // namespace
 
 std::vector<Parameter> default_parameters(ControllerKind kind) {
@@ -94,7 +86,7 @@ std::vector<Parameter> default_parameters(ControllerKind kind) {
 
 GainsSpace::GainsSpace(ControllerKind kind, ParameterSpace space, Gains base,
                        std::vector<std::string> per_joint)
-    : kind_(kind), space_(std::move(space)), base_(std::move(base)), per_joint_(std::move(per_joint)) {
+    : space_(std::move(space)), base_(std::move(base)), per_joint_(std::move(per_joint)) {
   base_.kind = kind;
   for (const Parameter& p : space_.parameters()) {
     const auto [gain, joint] = split_name(p.name);
@@ -109,7 +101,7 @@ GainsSpace::GainsSpace(ControllerKind kind, ParameterSpace space, Gains base,
     for (double v : {p.lower, p.upper}) {
       Gains g = base_;
       set_value(g, p.name, v);
-      validate_gains(g, "space bound of " + p.name);
+      g.validate("space bound of " + p.name);
     }
     // the start must be a point of the space, or the search would silently start elsewhere
     const double start = get_value(base_, p.name);
@@ -126,7 +118,7 @@ GainsSpace::GainsSpace(ControllerKind kind, ParameterSpace space, Gains base,
 Gains GainsSpace::apply(const Eigen::VectorXd& x) const {
   Gains g = base_;
   for (int i = 0; i < size(); ++i) set_value(g, space_.parameters()[i].name, x[i]);
-  validate_gains(g, "tuned gains");
+  g.validate("tuned gains");
   return g;
 }
 

@@ -410,26 +410,13 @@ StageOptions stage_options_from_json(const nlohmann::json& node, const std::stri
   if (r.has("local"))
     o.local = algorithm_from_string(r.get_string("local"), source, r.field("local"));
 
-  const auto integer_in = [&](const char* key, long long fallback, long long lo, long long hi) {
-    const long long v = r.get_integer(key, fallback);
-    if (v < lo || v > hi)
-      fail(source, r.field(key),
-           "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", std::to_string(v));
-    return v;
-  };
   constexpr long long kIntMax = std::numeric_limits<int>::max();
   o.max_evaluations = static_cast<long>(
-      integer_in("max_evaluations", o.max_evaluations, 1, std::numeric_limits<long>::max()));
-  o.population = static_cast<int>(integer_in("population", o.population, 0, kIntMax));
+      r.get_integer_in("max_evaluations", o.max_evaluations, 1, std::numeric_limits<long>::max()));
+  o.population = static_cast<int>(r.get_integer_in("population", o.population, 0, kIntMax));
   o.ceres_max_iterations =
-      static_cast<int>(integer_in("ceres_max_iterations", o.ceres_max_iterations, 1, kIntMax));
-  if (r.has("seed")) {  // the full unsigned 64-bit range, as to_json writes it
-    const nlohmann::json& v = node.at("seed");
-    if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
-      fail(source, r.field("seed"), "must be a non-negative integer", v.dump());
-    o.seed = v.is_number_unsigned() ? v.get<std::uint64_t>()
-                                    : static_cast<std::uint64_t>(v.get<long long>());
-  }
+      static_cast<int>(r.get_integer_in("ceres_max_iterations", o.ceres_max_iterations, 1, kIntMax));
+  o.seed = r.get_seed("seed", o.seed);  // the full unsigned 64-bit range, as to_json writes it
   o.max_seconds = r.get_number("max_seconds", o.max_seconds);
   o.xtol_rel = r.get_number("xtol_rel", o.xtol_rel);
   o.ftol_rel = r.get_number("ftol_rel", o.ftol_rel);

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <ceres/version.h>
 #include <nlopt.hpp>
@@ -14,8 +15,6 @@ namespace smctune {
 using nlohmann::json;
 
 namespace {
-
-Eigen::VectorXd clamp_unit(const Eigen::VectorXd& u) { return u.cwiseMax(0.0).cwiseMin(1.0); }
 
 }  // namespace
 
@@ -52,15 +51,10 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
            "\"aggregation\": \"worst\"",
            "\"ceres\"");
   }
-  const long long threads = r.get_integer("threads", j.threads);
-  if (threads < 0 || threads > 1024)
-    fail(source, "threads", "must be in [0, 1024] (0: all cores)", static_cast<double>(threads));
-  j.threads = static_cast<int>(threads);
-  j.checkpoint_every = r.get_integer("checkpoint_every", j.checkpoint_every);
-  if (j.checkpoint_every <= 0) fail(source, "checkpoint_every", "must be > 0", static_cast<double>(j.checkpoint_every));
-  const long long snap = r.get_integer("snap_max_odd", j.snap_max_odd);
-  if (snap < 3 || snap > 199) fail(source, "snap_max_odd", "must be in [3, 199]", static_cast<double>(snap));
-  j.snap_max_odd = static_cast<int>(snap);
+  j.threads = static_cast<int>(r.get_integer_in("threads", j.threads, 0, 1024));  // 0: all cores
+  j.checkpoint_every = static_cast<long>(
+      r.get_integer_in("checkpoint_every", j.checkpoint_every, 1, std::numeric_limits<long>::max()));
+  j.snap_max_odd = static_cast<int>(r.get_integer_in("snap_max_odd", j.snap_max_odd, 3, 199));
   j.out_dir = r.get_string("out_dir", j.out_dir);
   return j;
 }
@@ -117,22 +111,22 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   const GainsSpace& space = job.space;
   const ScenarioSet set(job.cost.scenarios, job.cost.weights, job.cost.aggregation, job.source, job.threads);
 
+  // run_stage hands the objective points inside the unit box (it clamps Ceres' steps)
+  const auto evaluate_at = [&](const Eigen::VectorXd& u) {
+    return set.evaluate(space.apply(space.space().from_unit(u)));
+  };
   Objective obj;
   obj.dim = space.size();
-  obj.cost = [&](const Eigen::VectorXd& u) {
-    return set.evaluate(space.apply(space.space().from_unit(clamp_unit(u)))).total;
-  };
+  obj.cost = [&](const Eigen::VectorXd& u) { return evaluate_at(u).total; };
   obj.residual_count = set.residual_count();
-  obj.residuals = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r) {
-    set.residuals(set.evaluate(space.apply(space.space().from_unit(clamp_unit(u)))), r);
-  };
+  obj.residuals = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r) { set.residuals(evaluate_at(u), r); };
 
   JobOutcome out;
   out.start = space.base();
   out.before = set.evaluate(out.start);
 
   Checkpoint cp;
-  cp.best_u = clamp_unit(space.space().to_unit(space.extract(out.start)));
+  cp.best_u = space.space().to_unit(space.extract(out.start));  // in the box: the space checks it
   cp.best_cost = out.before.total;
   if (hooks.resume) {
     cp = *hooks.resume;
@@ -163,18 +157,14 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
       ++cp.stage_evaluations;
       cp.evaluations = e.index;
       cp.seconds = seconds_offset + since();
-      if (e.cost < cp.best_cost) {
+      if (e.cost < cp.best_cost) {  // every evaluated point passes here: the best so far
         cp.best_cost = e.cost;
-        cp.best_u = clamp_unit(e.u);
+        cp.best_u = e.u;
       }
-      if (hooks.on_evaluation) hooks.on_evaluation(e, space.space().from_unit(clamp_unit(e.u)));
+      if (hooks.on_evaluation) hooks.on_evaluation(e, space.space().from_unit(e.u));
       if (hooks.on_checkpoint && e.index % job.checkpoint_every == 0) hooks.on_checkpoint(cp);
     };
     const StageResult r = run_stage(obj, opt, cp.best_u, mon);
-    if (r.best_cost < cp.best_cost) {
-      cp.best_cost = r.best_cost;
-      cp.best_u = clamp_unit(r.best_u);
-    }
     if (r.interrupted) {  // the checkpoint a resume needs: this stage, unfinished, and the best so far
       if (hooks.on_checkpoint) hooks.on_checkpoint(cp);
       out.interrupted = true;

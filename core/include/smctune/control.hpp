@@ -59,6 +59,7 @@ struct Gains {
   CtcGains ctc;
   SmcErlGains smc_erl;
   SmcIerlGains smc_ierl;
+  void validate(const std::string& source) const;  ///< the gains of `kind`
 };
 /// {"controller": "smc-ierl", "gains": {...}}; per-joint gains may be one number or 6. Unknown keys
 /// are errors; constraints are validated. `source` names the file in messages.
@@ -86,7 +87,6 @@ struct ControlOutput {
 class Controller {
  public:
   virtual ~Controller() = default;
-  virtual ControllerKind kind() const = 0;
   /// Clears internal state (the CTC integral) before a run.
   virtual void reset() {}
   /// Computes the torque for one sample; `dt` is the control period (used by integral terms).

@@ -1,6 +1,7 @@
 #pragma once
 // Strict JSON reading for user files: every failure is an InputError "<file>: <field>: <problem>
 // (got <value>)", unknown keys included, so that typos never pass silently.
+#include <cstdint>
 #include <initializer_list>
 #include <string>
 
@@ -41,6 +42,11 @@ class JsonReader {
   double get_number(const char* key, double fallback) const;
   long long get_integer(const char* key) const;
   long long get_integer(const char* key, long long fallback) const;
+  /// An integer in [lo, hi] ("must be in [lo, hi]" otherwise), so casts to narrower types are safe.
+  long long get_integer_in(const char* key, long long fallback, long long lo, long long hi) const;
+  /// A seed: any integer in 0 .. 2^64 - 1.
+  std::uint64_t get_seed(const char* key, std::uint64_t fallback) const;
+  bool get_bool(const char* key) const;  ///< required
   bool get_bool(const char* key, bool fallback) const;
   std::string get_string(const char* key) const;
   std::string get_string(const char* key, const std::string& fallback) const;

@@ -89,6 +89,12 @@ class RobotModel {
   bool ur_structure_ = false;
 };
 
+/// The paper's initial joint angles (pi/2, -8pi/9, 5pi/6, 0, pi/2, 0) read as CoppeliaSim angles,
+/// in DH: (0, 11pi/18, 5pi/6, -pi/2, pi/2, 0) (docs/MODEL.md).
+inline Vec6 paper_initial_configuration() {
+  return (Vec6() << 0, 11 * kPi / 18, 5 * kPi / 6, -kPi / 2, kPi / 2, 0).finished();
+}
+
 /// Directory holding the shipped data files: $SMCTUNE_DATA_DIR if set, else the source tree's data/
 /// if present, else the install prefix's share/smctune.
 std::string data_dir();

@@ -35,14 +35,13 @@ class PlantIntegrator {
   /// held constant. Returns false on a solver failure or a non-finite state; `error()` says why.
   bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq);
   const std::string& error() const { return error_; }
-  long rhs_evaluations() const { return rhs_evals_; }
+  long rhs_evaluations() const;
 
   struct Impl;
 
  private:
   std::unique_ptr<Impl> impl_;
   std::string error_;
-  long rhs_evals_ = 0;
 };
 
 }  // namespace smctune

@@ -29,7 +29,7 @@ struct PathSpec {
   /// Where on the path t = 0 lies, as the angle from the centre in the x-z plane [rad], measured
   /// from +x towards +z. pi (default) is the point centre - (r, 0, 0), i.e. FK(q_start) with the
   /// default offset. For the square the same angle picks the point of the boundary in that direction.
-  double start_angle = 3.14159265358979323846;
+  double start_angle = kPi;
   /// Direction of travel: +1 counter-clockwise seen from -y (x towards z), -1 the other way.
   int direction = 1;
   /// Orientation held along the path; if `orientation_from_start` (default) it is R(q_start).
@@ -55,9 +55,7 @@ struct ReferenceSpec {
   FilterSpec filter;
   /// Joint configuration at t = 0; selects the IK branch [rad]. Default: the paper's initial angles
   /// read as CoppeliaSim joint angles, (0, 11pi/18, 5pi/6, -pi/2, pi/2, 0) in DH (docs/MODEL.md).
-  Vec6 q_start = (Vec6() << 0, 11 * 3.14159265358979323846 / 18, 5 * 3.14159265358979323846 / 6,
-                  -3.14159265358979323846 / 2, 3.14159265358979323846 / 2, 0)
-                     .finished();
+  Vec6 q_start = paper_initial_configuration();
   double duration = 10.0;       ///< [s], > 0
   double dt = 1e-3;             ///< sample time (the control period) [s], > 0
   /// A path is rejected if a singularity measure (kinematics.hpp) drops below these along it.

@@ -9,6 +9,7 @@
 namespace smctune {
 
 inline constexpr int kDof = 6;
+inline constexpr double kPi = 3.14159265358979323846;
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;

@@ -30,7 +30,6 @@ class GainsSpace {
   Eigen::VectorXd extract(const Gains& gains) const;
 
  private:
-  ControllerKind kind_ = ControllerKind::smc_ierl;
   ParameterSpace space_;
   Gains base_;
   std::vector<std::string> per_joint_;

@@ -14,7 +14,8 @@
 namespace smctune {
 
 /// What the optimisers minimise. `cost(u)` must be finite for every u (penalties, not NaN); u may
-/// lie slightly outside [0,1] when Ceres differentiates at a bound (the objective clamps).
+/// lie slightly outside [0,1] when Ceres differentiates at a bound; run_stage clamps every point
+/// to the box before it calls the objective.
 struct Objective {
   int dim = 0;
   std::function<double(const Eigen::VectorXd& u)> cost;
