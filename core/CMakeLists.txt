@@ -9,6 +9,7 @@ add_custom_target(smctune_git_commit
 add_library(smctune_core
   ${git_commit_cpp}
   src/files.cpp
+  src/fields.cpp
   src/json_io.cpp
   src/model.cpp
   src/kinematics.cpp

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/metrics.hpp"
 
 using namespace smctune;
@@ -334,11 +335,17 @@ TEST(Metrics, BadOptionsAreInputErrorsNamingTheField) {
     EXPECT_NE(std::string(e.what()).find("metrics.chatter_cutoff_hz"), std::string::npos)
         << e.what();
   }
-  const MetricOptions read =
-      metric_options_from_json(json{{"tool_band", 0.002}}, "exp.json", "metrics");
+  const MetricOptions read = read_config(json{{"tool_band", 0.002}}, Where("exp.json", "metrics"), MetricOptions{});
   EXPECT_EQ(read.tool_band, 0.002);
   EXPECT_EQ(read.chatter_cutoff_hz, MetricOptions{}.chatter_cutoff_hz);
-  EXPECT_THROW(metric_options_from_json(json{{"cutoff", 10}}, "exp.json", "metrics"), InputError);
+  EXPECT_THROW(read_config(json{{"cutoff", 10}}, Where("exp.json", "metrics"), MetricOptions{}), InputError);
+  // the reader checks types, validate() the ranges: both name the file and the field
+  try {
+    read_config(json{{"joint_band", -1}}, Where("exp.json", "metrics"), MetricOptions{});
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "exp.json: metrics.joint_band: must be finite and >= 0 (got -1)");
+  }
 }
 
 TEST(Metrics, JsonRoundTripIsExact) {
@@ -353,7 +360,7 @@ TEST(Metrics, JsonRoundTripIsExact) {
   for (const char* key : {"samples", "duration", "options", "tool_error", "joint_error",
                           "chattering", "effort", "saturation_time", "sliding"})
     EXPECT_TRUE(doc.contains(key)) << key;
-  const Metrics back = metrics_from_json(json::parse(doc.dump()), "golden.json");
+  const Metrics back = metrics_from_json(json::parse(doc.dump()), Where("golden.json"));
   EXPECT_EQ(to_json(back), doc);
   EXPECT_EQ(back.tool_variance, m.tool_variance);
   EXPECT_EQ(back.hf_power_share, m.hf_power_share);
@@ -368,7 +375,7 @@ TEST(Metrics, MetricsFromJsonRejectsUnknownAndMissingKeys) {
   json typo = doc;
   typo["tool_error"]["rsm"] = 0.1;
   try {
-    metrics_from_json(typo, "golden.json");
+    metrics_from_json(typo, Where("golden.json"));
     ADD_FAILURE() << "no exception";
   } catch (const InputError& e) {
     const std::string msg = e.what();
@@ -379,7 +386,7 @@ TEST(Metrics, MetricsFromJsonRejectsUnknownAndMissingKeys) {
   json missing = doc;
   missing["sliding"].erase("total");
   try {
-    metrics_from_json(missing, "golden.json");
+    metrics_from_json(missing, Where("golden.json"));
     ADD_FAILURE() << "no exception";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("sliding.total: is required"), std::string::npos)
@@ -387,8 +394,8 @@ TEST(Metrics, MetricsFromJsonRejectsUnknownAndMissingKeys) {
   }
   json top = doc;
   top["extra"] = 1;
-  EXPECT_THROW(metrics_from_json(top, "golden.json"), InputError);
+  EXPECT_THROW(metrics_from_json(top, Where("golden.json")), InputError);
   json short_vec = doc;
   short_vec["effort"]["per_joint"].erase(0);
-  EXPECT_THROW(metrics_from_json(short_vec, "golden.json"), InputError);
+  EXPECT_THROW(metrics_from_json(short_vec, Where("golden.json")), InputError);
 }

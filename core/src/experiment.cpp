@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/mujoco.hpp"
@@ -117,42 +118,14 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
              "only the plant has an engine (the controller's model is ours)", cm.at(key).dump());
     e.controller_model = model_spec_from_json(cm, source, "controller_model", e.controller_model);
   }
-  if (r.has("disturbance")) {
-    const JsonReader d = r.object("disturbance");
-    d.allow_keys({"enabled", "amplitude", "distribution", "seed", "known_to_controller"});
-    DisturbanceSpec& s = e.disturbance;
-    s.enabled = d.get_bool("enabled", s.enabled);
-    s.amplitude = d.get_number("amplitude", s.amplitude);
-    check_range(source, "disturbance.amplitude", s.amplitude, 0, kMaxDisturbance);
-    const std::string dist = d.get_string("distribution", "uniform");
-    if (dist == "uniform") s.distribution = DisturbanceDistribution::uniform;
-    else if (dist == "normal") s.distribution = DisturbanceDistribution::normal;
-    else fail(source, "disturbance.distribution", "must be \"uniform\" or \"normal\"",
-              "\"" + dist + "\"");
-    s.seed = d.get_seed("seed", s.seed);
-    s.known_to_controller = d.get_bool("known_to_controller", s.known_to_controller);
-  }
+  if (r.has("disturbance"))
+    e.disturbance = read_config(r.node().at("disturbance"), r.where("disturbance"), e.disturbance);
   e.initial_error = r.get_joint_values("initial_error", e.initial_error);
   for (int i = 0; i < kDof; ++i)
     check_range(source, "initial_error[" + std::to_string(i) + "]", e.initial_error[i], -kPi, kPi);
-  if (r.has("simulation")) {
-    const JsonReader s = r.object("simulation");
-    s.allow_keys({"integrator", "substeps", "rtol", "atol", "speed_bound"});
-    IntegratorOptions& o = e.sim.integrator;
-    const std::string method = s.get_string("integrator", to_string(o.method));
-    if (method == "rk4") o.method = IntegratorMethod::rk4;
-    else if (method == "adaptive") o.method = IntegratorMethod::adaptive;
-    else fail(source, "simulation.integrator", "must be \"rk4\" or \"adaptive\"",
-              "\"" + method + "\"");
-    o.substeps = static_cast<int>(s.get_integer_in("substeps", o.substeps, 1, 1000));
-    o.rtol = s.get_number("rtol", o.rtol);
-    o.atol = s.get_number("atol", o.atol);
-    o.validate(source);
-    e.sim.speed_bound = s.get_number("speed_bound", e.sim.speed_bound);
-    check_range(source, "simulation.speed_bound", e.sim.speed_bound, 0, kMaxJointSpeed, true);
-  }
+  if (r.has("simulation")) e.sim = read_config(r.node().at("simulation"), r.where("simulation"), e.sim);
   if (r.has("metrics"))
-    e.sim.metrics = metric_options_from_json(r.node().at("metrics"), source, "metrics", e.sim.metrics);
+    e.sim.metrics = read_config(r.node().at("metrics"), r.where("metrics"), e.sim.metrics);
   check_steady_window(e, source, "metrics.steady_after");
   check_plant_engine(e, source, "plant");
   return e;
@@ -177,27 +150,22 @@ Experiment load_experiment(const std::string& name_or_path) {
 }
 
 json to_json(const Experiment& e) {
-  const DisturbanceSpec& d = e.disturbance;
-  const IntegratorOptions& o = e.sim.integrator;
   return {{"name", e.name},
           {"description", e.description},
           {"reference", to_json(e.reference)},
           {"plant", to_json(e.plant)},
           {"controller_model", to_json(e.controller_model)},
-          {"disturbance",
-           {{"enabled", d.enabled},
-            {"amplitude", d.amplitude},
-            {"distribution", d.distribution == DisturbanceDistribution::normal ? "normal" : "uniform"},
-            {"seed", d.seed},
-            {"known_to_controller", d.known_to_controller}}},
+          {"disturbance", to_json_fields(e.disturbance)},
           {"initial_error", vec_json(e.initial_error)},
-          {"simulation",
-           {{"integrator", to_string(o.method)},
-            {"substeps", o.substeps},
-            {"rtol", o.rtol},
-            {"atol", o.atol},
-            {"speed_bound", e.sim.speed_bound}}},
-          {"metrics", to_json(e.sim.metrics)}};
+          {"simulation", to_json_fields(e.sim)},
+          {"metrics", to_json_fields(e.sim.metrics)}};
+}
+
+void DisturbanceSpec::validate(const Where& at) const { (at / "amplitude").check_range(amplitude, 0, kMaxDisturbance); }
+
+void SimOptions::validate(const Where& at) const {
+  integrator.validate(at);
+  (at / "speed_bound").check_range(speed_bound, 0, kMaxJointSpeed, true);
 }
 
 }  // namespace smctune

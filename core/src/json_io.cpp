@@ -39,12 +39,22 @@ void check_range(const std::string& source, const std::string& field, double val
   }
 }
 
-namespace {
-std::string shown(const json& v) {
+void Where::fail(const std::string& what, const std::string& value) const {
+  smctune::fail(file_, field(), what, value);
+}
+void Where::fail(const std::string& what, double value) const { smctune::fail(file_, field(), what, value); }
+void Where::check_range(double value, double lo, double hi, bool lower_open) const {
+  smctune::check_range(file_, field(), value, lo, hi, lower_open);
+}
+
+std::string format_json(const json& v) {
   std::string s = v.dump();
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
 }
+
+namespace {
+std::string shown(const json& v) { return format_json(v); }
 }  // namespace
 
 std::string format_values(const Eigen::Ref<const Eigen::VectorXd>& v) {
@@ -131,11 +141,6 @@ class StrictBuilder final : public json::json_sax_t {
     std::size_t depth;  // frames_.size() when the key was read
     std::string field, first;
   };
-
-  static std::string shown(const json& v) {
-    std::string s = v.dump();
-    return s.size() > 60 ? s.substr(0, 57) + "..." : s;
-  }
 
   std::string location(std::size_t position) const {
     std::size_t line = 1, column = 1;

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <unsupported/Eigen/FFT>  // Eigen's FFT module (kissfft back end)
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 
 namespace smctune {
@@ -19,21 +20,6 @@ using nlohmann::json;
 
 namespace {
 
-std::string with_prefix(const std::string& prefix, const char* key) {
-  return prefix.empty() ? std::string(key) : prefix + "." + key;
-}
-
-void check_options(const MetricOptions& o, const std::string& source, const std::string& prefix) {
-  if (!(std::isfinite(o.tool_band) && o.tool_band >= 0))
-    fail(source, with_prefix(prefix, "tool_band"), "must be finite and >= 0", o.tool_band);
-  if (!(std::isfinite(o.joint_band) && o.joint_band >= 0))
-    fail(source, with_prefix(prefix, "joint_band"), "must be finite and >= 0", o.joint_band);
-  if (!(std::isfinite(o.chatter_cutoff_hz) && o.chatter_cutoff_hz > 0))
-    fail(source, with_prefix(prefix, "chatter_cutoff_hz"), "must be finite and > 0",
-         o.chatter_cutoff_hz);
-  if (!(std::isfinite(o.steady_after) && o.steady_after >= 0))
-    fail(source, with_prefix(prefix, "steady_after"), "must be finite and >= 0", o.steady_after);
-}
 
 std::string number(double x) {
   char buf[32];
@@ -115,8 +101,13 @@ void hf_power_share(const std::vector<Vec6>& tau, double dt, double cutoff_hz, M
 
 }  // namespace
 
-void MetricOptions::validate(const std::string& source) const {
-  check_options(*this, source, "metrics");
+void MetricOptions::validate(const Where& at) const {
+  if (!(std::isfinite(tool_band) && tool_band >= 0)) (at / "tool_band").fail("must be finite and >= 0", tool_band);
+  if (!(std::isfinite(joint_band) && joint_band >= 0)) (at / "joint_band").fail("must be finite and >= 0", joint_band);
+  if (!(std::isfinite(chatter_cutoff_hz) && chatter_cutoff_hz > 0))
+    (at / "chatter_cutoff_hz").fail("must be finite and > 0", chatter_cutoff_hz);
+  if (!(std::isfinite(steady_after) && steady_after >= 0))
+    (at / "steady_after").fail("must be finite and >= 0", steady_after);
 }
 
 std::size_t chatter_fft_length(std::size_t samples) {
@@ -127,7 +118,7 @@ std::size_t chatter_fft_length(std::size_t samples) {
 }
 
 Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const MetricOptions& options) {
-  options.validate("metric options");
+  options.validate(Where("metric options", "metrics"));
   check_trace(trace, torque_limit);
   Metrics m;
   m.options = options;
@@ -205,120 +196,12 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   return m;
 }
 
-json to_json(const MetricOptions& o) {
-  return {{"tool_band", o.tool_band},
-          {"joint_band", o.joint_band},
-          {"chatter_cutoff_hz", o.chatter_cutoff_hz},
-          {"steady_after", o.steady_after}};
-}
+json to_json(const Metrics& m) { return to_json_fields(m); }
 
-MetricOptions metric_options_from_json(const json& node, const std::string& source,
-                                       const std::string& prefix, MetricOptions base) {
-  const JsonReader r(node, source, prefix);
-  r.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz", "steady_after"});
-  base.steady_after = r.get_number("steady_after", base.steady_after);
-  base.tool_band = r.get_number("tool_band", base.tool_band);
-  base.joint_band = r.get_number("joint_band", base.joint_band);
-  base.chatter_cutoff_hz = r.get_number("chatter_cutoff_hz", base.chatter_cutoff_hz);
-  check_options(base, source, prefix);
-  return base;
-}
-
-json to_json(const Metrics& m) {
-  return {
-      {"samples", m.samples},
-      {"duration", m.duration},
-      {"options", to_json(m.options)},
-      {"tool_error",
-       {{"rms", m.tool_rms},
-        {"mean", m.tool_mean},
-        {"variance", m.tool_variance},
-        {"max", m.tool_max},
-        {"steady_rms", m.tool_steady_rms},
-        {"steady_max", m.tool_steady_max},
-        {"convergence_time", m.tool_convergence_time},
-        {"converged", m.tool_converged}}},
-      {"joint_error",
-       {{"rms", vec_json(m.joint_rms)},
-        {"max", vec_json(m.joint_max)},
-        {"convergence_time", vec_json(m.joint_convergence_time)}}},
-      {"chattering",
-       {{"torque_variation", vec_json(m.torque_variation)},
-        {"torque_variation_total", m.torque_variation_total},
-        {"hf_power_share", vec_json(m.hf_power_share)},
-        {"hf_power_share_total", m.hf_power_share_total}}},
-      {"effort", {{"per_joint", vec_json(m.effort)}, {"total", m.effort_total}}},
-      {"saturation_time",
-       {{"per_joint", vec_json(m.saturation_time)}, {"any", m.saturation_time_any}}},
-      {"sliding", {{"rms", vec_json(m.sliding_rms)}, {"total", m.sliding_rms_total}}},
-  };
-}
-
-Metrics metrics_from_json(const json& node, const std::string& source) {
-  const JsonReader r(node, source);
-  r.allow_keys({"samples", "duration", "options", "tool_error", "joint_error", "chattering",
-                "effort", "saturation_time", "sliding"});
+Metrics metrics_from_json(const json& node, const Where& where) {
   Metrics m;
-  const long long samples = r.get_integer("samples");
-  if (samples < 0) fail(source, "samples", "must be >= 0", std::to_string(samples));
-  m.samples = static_cast<std::size_t>(samples);
-  m.duration = r.get_number("duration");
-  {
-    const JsonReader o = r.object("options");
-    o.allow_keys({"tool_band", "joint_band", "chatter_cutoff_hz", "steady_after"});
-    m.options.steady_after = o.get_number("steady_after");
-    m.options.tool_band = o.get_number("tool_band");
-    m.options.joint_band = o.get_number("joint_band");
-    m.options.chatter_cutoff_hz = o.get_number("chatter_cutoff_hz");
-    check_options(m.options, source, "options");
-  }
-  {
-    const JsonReader o = r.object("tool_error");
-    o.allow_keys({"rms", "mean", "variance", "max", "steady_rms", "steady_max", "convergence_time",
-                  "converged"});
-    m.tool_steady_rms = o.get_number("steady_rms");
-    m.tool_steady_max = o.get_number("steady_max");
-    m.tool_rms = o.get_number("rms");
-    m.tool_mean = o.get_number("mean");
-    m.tool_variance = o.get_number("variance");
-    m.tool_max = o.get_number("max");
-    m.tool_convergence_time = o.get_number("convergence_time");
-    m.tool_converged = o.get_bool("converged");
-  }
-  {
-    const JsonReader o = r.object("joint_error");
-    o.allow_keys({"rms", "max", "convergence_time"});
-    m.joint_rms = o.get_vec<kDof>("rms");
-    m.joint_max = o.get_vec<kDof>("max");
-    m.joint_convergence_time = o.get_vec<kDof>("convergence_time");
-  }
-  {
-    const JsonReader o = r.object("chattering");
-    o.allow_keys({"torque_variation", "torque_variation_total", "hf_power_share",
-                  "hf_power_share_total"});
-    m.torque_variation = o.get_vec<kDof>("torque_variation");
-    m.torque_variation_total = o.get_number("torque_variation_total");
-    m.hf_power_share = o.get_vec<kDof>("hf_power_share");
-    m.hf_power_share_total = o.get_number("hf_power_share_total");
-  }
-  {
-    const JsonReader o = r.object("effort");
-    o.allow_keys({"per_joint", "total"});
-    m.effort = o.get_vec<kDof>("per_joint");
-    m.effort_total = o.get_number("total");
-  }
-  {
-    const JsonReader o = r.object("saturation_time");
-    o.allow_keys({"per_joint", "any"});
-    m.saturation_time = o.get_vec<kDof>("per_joint");
-    m.saturation_time_any = o.get_number("any");
-  }
-  {
-    const JsonReader o = r.object("sliding");
-    o.allow_keys({"rms", "total"});
-    m.sliding_rms = o.get_vec<kDof>("rms");
-    m.sliding_rms_total = o.get_number("total");
-  }
+  read_fields(node, where, m, Presence::required);
+  m.options.validate(where / "options");
   return m;
 }
 

@@ -13,27 +13,11 @@
 
 namespace smctune {
 
-const char* to_string(IntegratorMethod method) {
-  return method == IntegratorMethod::adaptive ? "adaptive" : "rk4";
-}
-
-const char* to_string(PlantEngine engine) {
-  return engine == PlantEngine::mujoco ? "mujoco" : "smctune";
-}
-
-const char* to_string(MujocoIntegrator integrator) {
-  switch (integrator) {
-    case MujocoIntegrator::euler: return "euler";
-    case MujocoIntegrator::rk4: return "rk4";
-    case MujocoIntegrator::implicit: return "implicit";
-  }
-  return "?";
-}
-
-void IntegratorOptions::validate(const std::string& source) const {
-  if (substeps < 1) fail(source, "simulation.substeps", "must be >= 1", substeps);
-  if (!(rtol > 0) || !std::isfinite(rtol)) fail(source, "simulation.rtol", "must be > 0", rtol);
-  if (!(atol > 0) || !std::isfinite(atol)) fail(source, "simulation.atol", "must be > 0", atol);
+void IntegratorOptions::validate(const Where& at) const {
+  if (substeps < 1 || substeps > kMaxSubsteps)
+    (at / "substeps").fail("must be in [1, " + std::to_string(kMaxSubsteps) + "]", std::to_string(substeps));
+  if (!(rtol > 0) || !std::isfinite(rtol)) (at / "rtol").fail("must be > 0", rtol);
+  if (!(atol > 0) || !std::isfinite(atol)) (at / "atol").fail("must be > 0", atol);
 }
 
 namespace {
@@ -194,7 +178,7 @@ struct PlantIntegrator::Impl {
 
 PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options)
     : impl_(std::make_unique<Impl>(plant, options)) {
-  options.validate("integrator options");
+  options.validate(Where("integrator options", "simulation"));
   Impl& s = *impl_;
   if (SUNContext_Create(nullptr, &s.ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
   s.y = N_VNew_Serial(2 * kDof, s.ctx);

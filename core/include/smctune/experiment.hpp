@@ -41,6 +41,9 @@ ModelSpec model_spec_from_json(const nlohmann::json& node, const std::string& so
 nlohmann::json to_json(const ModelSpec& spec);
 
 enum class DisturbanceDistribution { uniform, normal };
+inline constexpr EnumName<DisturbanceDistribution> kDisturbanceDistributions[] = {
+    {DisturbanceDistribution::uniform, "uniform"}, {DisturbanceDistribution::normal, "normal"}};
+constexpr const auto& enum_names(DisturbanceDistribution) { return kDisturbanceDistributions; }
 
 inline constexpr double kMaxMassScale = 1e3;
 inline constexpr double kMaxDisturbance = 1e4;  ///< disturbance amplitude [N m]
@@ -54,6 +57,17 @@ struct DisturbanceSpec {
   std::uint64_t seed = 1;
   /// The paper subtracts tau_d inside the control laws; by default the controller does not know it.
   bool known_to_controller = false;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: an experiment's "disturbance" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("enabled", s.enabled);
+    a("amplitude", s.amplitude);
+    a("distribution", s.distribution);
+    a("seed", s.seed);
+    a("known_to_controller", s.known_to_controller);
+  }
+  void validate(const Where& at) const;
 };
 
 struct SimOptions {
@@ -61,7 +75,18 @@ struct SimOptions {
   /// [rad/s], in (0, 1e3]: a joint speed above this ends the run as failed. It is a safety bound,
   /// not a test of numerical divergence: a run that crosses it has failed as a control task.
   double speed_bound = 50.0;
-  MetricOptions metrics;
+  MetricOptions metrics;  ///< an experiment's "metrics" object, beside "simulation"
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: an experiment's "simulation" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("integrator", s.integrator.method);
+    a("substeps", s.integrator.substeps);
+    a("rtol", s.integrator.rtol);
+    a("atol", s.integrator.atol);
+    a("speed_bound", s.speed_bound);
+  }
+  void validate(const Where& at) const;  ///< the "simulation" fields (the metrics have their own)
 };
 
 /// Everything about a run except the gains.

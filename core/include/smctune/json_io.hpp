@@ -3,7 +3,9 @@
 // (got <value>)", unknown keys included, so that typos never pass silently.
 #include <cstdint>
 #include <initializer_list>
+#include <cstddef>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -16,12 +18,33 @@ namespace smctune {
 [[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
                        double value);
 
+/// Where a value sits in a user file, for messages: the file and the JSON path inside it
+/// ("reference.path.radius", "stages[0].local"; empty for the whole document). Every message it
+/// gives is one line "<file>: <path>: <problem> (got <value>)".
+class Where {
+ public:
+  explicit Where(std::string file, std::string path = "") : file_(std::move(file)), path_(std::move(path)) {}
+  Where operator/(const std::string& key) const { return Where(file_, path_.empty() ? key : path_ + "." + key); }
+  Where operator[](std::size_t index) const { return Where(file_, path_ + "[" + std::to_string(index) + "]"); }
+  const std::string& file() const { return file_; }
+  const std::string& path() const { return path_; }
+  std::string field() const { return path_.empty() ? "(top level)" : path_; }  ///< the path as messages show it
+  [[noreturn]] void fail(const std::string& what, const std::string& value) const;
+  [[noreturn]] void fail(const std::string& what, double value) const;
+  void check_range(double value, double lo, double hi, bool lower_open = false) const;  ///< as check_range below
+
+ private:
+  std::string file_, path_;
+};
+
 /// A finite value in [lo, hi], or in (lo, hi] with `lower_open`; else fail() "must be in [lo, hi]".
 void check_range(const std::string& source, const std::string& field, double value, double lo,
                  double hi, bool lower_open = false);
 
 /// A value for messages: 10 significant digits ("0.1", "1e+309").
 std::string format_value(double v);
+/// A JSON value for messages: its text, cut to 60 characters.
+std::string format_json(const nlohmann::json& v);
 /// Values for error messages: "[1, 2, 3]" and "[[..], [..], [..]]" (10 significant digits).
 std::string format_values(const Eigen::Ref<const Eigen::VectorXd>& v);
 std::string format_matrix(const Eigen::Ref<const Eigen::MatrixXd>& m);
@@ -45,6 +68,7 @@ std::string dump_json(const nlohmann::json& doc, const std::string& what, int in
 class JsonReader {
  public:
   JsonReader(const nlohmann::json& node, std::string source, std::string prefix = "");
+  JsonReader(const nlohmann::json& node, const Where& where) : JsonReader(node, where.file(), where.path()) {}
 
   /// Rejects any key not in `allowed`, naming it and listing the allowed ones.
   void allow_keys(std::initializer_list<const char*> allowed) const;
@@ -78,6 +102,8 @@ class JsonReader {
   const nlohmann::json& array(const char* key, int size = -1) const;  ///< size -1: any length
   const nlohmann::json& node() const { return node_; }
   const std::string& source() const { return source_; }
+  Where where() const { return Where(source_, prefix_); }
+  Where where(const std::string& key) const { return Where(source_, field(key)); }
   std::string field(const std::string& key) const;
   double number_at(const nlohmann::json& v, const std::string& field_name) const;
 

@@ -9,6 +9,10 @@
 #include "smctune/trace.hpp"
 
 namespace smctune {
+class Where;
+}
+
+namespace smctune {
 
 struct MetricOptions {
   double tool_band = 1e-3;         ///< [m] convergence band of the tool-point error, finite, >= 0
@@ -16,8 +20,17 @@ struct MetricOptions {
   double chatter_cutoff_hz = 15.0; ///< torque power above this frequency counts as chattering, > 0
   /// [s] start of the steady-state window of the tool error (after the initial transient), >= 0
   double steady_after = 2.0;
-  /// Throws InputError "<source>: metrics.<field>: ..." for a value outside the ranges above.
-  void validate(const std::string& source) const;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: the keys of a "metrics" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("tool_band", s.tool_band);
+    a("joint_band", s.joint_band);
+    a("chatter_cutoff_hz", s.chatter_cutoff_hz);
+    a("steady_after", s.steady_after);
+  }
+  /// Throws InputError "<file>: <at>.<field>: ..." for a value outside the ranges above.
+  void validate(const Where& at) const;
 };
 
 struct Metrics {
@@ -48,6 +61,48 @@ struct Metrics {
   // sliding variable
   Vec6 sliding_rms = Vec6::Zero();
   double sliding_rms_total = 0;          ///< sqrt(mean over time of ||s||^2)
+
+  /// The layout of a result's "metrics" object (docs/METRICS.md).
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("samples", s.samples);
+    a("duration", s.duration);
+    a("options", s.options);
+    a.group("tool_error", [&](auto& g) {
+      g("rms", s.tool_rms);
+      g("mean", s.tool_mean);
+      g("variance", s.tool_variance);
+      g("max", s.tool_max);
+      g("steady_rms", s.tool_steady_rms);
+      g("steady_max", s.tool_steady_max);
+      g("convergence_time", s.tool_convergence_time);
+      g("converged", s.tool_converged);
+    });
+    a.group("joint_error", [&](auto& g) {
+      g("rms", s.joint_rms);
+      g("max", s.joint_max);
+      g("convergence_time", s.joint_convergence_time);
+    });
+    a.group("chattering", [&](auto& g) {
+      g("torque_variation", s.torque_variation);
+      g("torque_variation_total", s.torque_variation_total);
+      g("hf_power_share", s.hf_power_share);
+      g("hf_power_share_total", s.hf_power_share_total);
+    });
+    a.group("effort", [&](auto& g) {
+      g("per_joint", s.effort);
+      g("total", s.effort_total);
+    });
+    a.group("saturation_time", [&](auto& g) {
+      g("per_joint", s.saturation_time);
+      g("any", s.saturation_time_any);
+    });
+    a.group("sliding", [&](auto& g) {
+      g("rms", s.sliding_rms);
+      g("total", s.sliding_rms_total);
+    });
+  }
 };
 
 /// Computes every metric; all results are finite for any finite trace (an empty trace gives zeros).
@@ -60,17 +115,11 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
 /// 4 * 2^a 3^b 5^c (M = N for the usual N = 10000); the mean-removed torque is zero-padded to M.
 std::size_t chatter_fft_length(std::size_t samples);
 
-/// {"samples", "duration", "options", "tool_error", "joint_error", "chattering", "effort",
-/// "saturation_time", "sliding"}; the layout is in docs/METRICS.md.
+/// A result's "metrics" object: to_json_fields(metrics) (the layout is in docs/METRICS.md).
 nlohmann::json to_json(const Metrics& metrics);
-/// The inverse of to_json, strict: every key is required and unknown keys are InputErrors naming
-/// `source` and the field. Doubles round-trip exactly through a dump/parse.
-Metrics metrics_from_json(const nlohmann::json& node, const std::string& source);
-
-nlohmann::json to_json(const MetricOptions& options);
-/// Reads a "metrics" options object of a config file: keys as the fields, each optional (taken from
-/// `base`), unknown keys rejected; validated. `prefix` is the object's path for messages.
-MetricOptions metric_options_from_json(const nlohmann::json& node, const std::string& source,
-                                       const std::string& prefix, MetricOptions base = {});
+/// The metrics of a result file (its "metrics" object, as to_json_fields writes it), strict: every
+/// key is required and unknown keys are InputErrors naming the file and the field; the options are
+/// validated. Doubles round-trip exactly through a dump/parse.
+Metrics metrics_from_json(const nlohmann::json& node, const Where& where);
 
 }  // namespace smctune

@@ -7,33 +7,48 @@
 #include <string>
 
 #include "smctune/dynamics.hpp"
+#include "smctune/names.hpp"
 
 namespace smctune {
+
+class Where;
 
 enum class IntegratorMethod {
   rk4,       ///< ARKStep explicit, classical RK4 Butcher table, fixed steps (default)
   adaptive,  ///< ARKStep explicit Dormand-Prince 5(4), error-controlled, rtol/atol
 };
-const char* to_string(IntegratorMethod method);
+inline constexpr EnumName<IntegratorMethod> kIntegratorMethods[] = {{IntegratorMethod::rk4, "rk4"},
+                                                                   {IntegratorMethod::adaptive, "adaptive"}};
+constexpr const auto& enum_names(IntegratorMethod) { return kIntegratorMethods; }
+inline const char* to_string(IntegratorMethod method) { return enum_name(method); }
+
+inline constexpr int kMaxSubsteps = 1000;  ///< rk4 steps per control period
 
 struct IntegratorOptions {
   IntegratorMethod method = IntegratorMethod::rk4;
   int substeps = 1;     ///< rk4: fixed steps per control period, >= 1
   double rtol = 1e-10;  ///< adaptive: relative tolerance, > 0
   double atol = 1e-12;  ///< adaptive: absolute tolerance, > 0
-  void validate(const std::string& source) const;
+  /// InputError naming `at` (the "simulation" object) and the field.
+  void validate(const Where& at) const;
 };
 
 /// The plant engines an experiment can run on (docs/SIMULATION.md): our dynamics integrated by
 /// SUNDIALS (PlantIntegrator), or MuJoCo 2.2.2 with its own model compiler and integrators
 /// (MujocoPlant, smctune/mujoco.hpp).
 enum class PlantEngine { smctune, mujoco };
-const char* to_string(PlantEngine engine);  ///< "smctune", "mujoco"
+inline constexpr EnumName<PlantEngine> kPlantEngines[] = {{PlantEngine::smctune, "smctune"},
+                                                         {PlantEngine::mujoco, "mujoco"}};
+constexpr const auto& enum_names(PlantEngine) { return kPlantEngines; }
+inline const char* to_string(PlantEngine engine) { return enum_name(engine); }
 
 /// MuJoCo 2.2.2's integrators (mjtIntegrator): semi-implicit Euler, classical RK4, and implicit in
 /// velocity (2.2.2 has no "implicitfast").
 enum class MujocoIntegrator { euler, rk4, implicit };
-const char* to_string(MujocoIntegrator integrator);  ///< "euler", "rk4", "implicit"
+inline constexpr EnumName<MujocoIntegrator> kMujocoIntegrators[] = {
+    {MujocoIntegrator::euler, "euler"}, {MujocoIntegrator::rk4, "rk4"}, {MujocoIntegrator::implicit, "implicit"}};
+constexpr const auto& enum_names(MujocoIntegrator) { return kMujocoIntegrators; }
+inline const char* to_string(MujocoIntegrator integrator) { return enum_name(integrator); }
 
 /// How the MuJoCo plant steps inside one control period.
 struct MujocoOptions {
