@@ -63,6 +63,7 @@ std::vector<StageOptions> pipeline(const Variant& v, long budget) {
                                                   : std::max(1L, static_cast<long>(v.stages[i].second * budget));
     left -= o.max_evaluations;
     if (o.algorithm == Algorithm::ceres) o.ceres_max_iterations = 1000;  // the budget ends it
+    if (o.algorithm == Algorithm::gn_mlsl_lds) o.local = Algorithm::ln_bobyqa;
     out.push_back(o);
   }
   return out;

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/search.hpp"
 #include "smctune/types.hpp"
 
@@ -74,6 +75,7 @@ StageOptions options_for(Algorithm a, long budget, std::uint64_t seed = 7) {
   o.algorithm = a;
   o.max_evaluations = budget;
   o.seed = seed;
+  if (a == Algorithm::gn_mlsl_lds) o.local = Algorithm::ln_bobyqa;  // MLSL names its local optimiser
   return o;
 }
 
@@ -525,7 +527,7 @@ TEST(Search, AnUnknownAlgorithmMessageListsTheValidNames) {
   for (const std::string& name : algorithm_names()) EXPECT_NE(msg.find(name), std::string::npos) << name;
 }
 
-TEST(Search, DefaultStageOptionsAreValid) { EXPECT_NO_THROW(StageOptions{}.validate("f.json", "stage")); }
+TEST(Search, DefaultStageOptionsAreValid) { EXPECT_NO_THROW(StageOptions{}.validate(Where("f.json", "stage"))); }
 
 TEST(Search, ValidationMessagesNameTheFieldAndValue) {
   struct Bad {
@@ -547,7 +549,7 @@ TEST(Search, ValidationMessagesNameTheFieldAndValue) {
   for (const Bad& b : cases) {
     StageOptions o;
     b.spoil(o);
-    const std::string msg = message_of([&] { o.validate("f.json", "stages[2]"); });
+    const std::string msg = message_of([&] { o.validate(Where("f.json", "stages[2]")); });
     EXPECT_EQ(msg.rfind("f.json: stages[2]." + b.field + ": ", 0), 0u) << msg;
     EXPECT_NE(msg.find("(got "), std::string::npos) << msg;
   }
@@ -565,9 +567,9 @@ TEST(Search, StageOptionsSurviveAJsonRoundTrip) {
   o.ftol_rel = 4e-11;
   o.ceres_max_iterations = 9;
   o.ceres_relative_step = 0.01;
-  const nlohmann::json j = nlohmann::json::parse(to_json(o).dump());  // through text, as in a file
+  const nlohmann::json j = nlohmann::json::parse(to_json_fields(o).dump());  // through text, as in a file
   EXPECT_EQ(j.size(), 11u);
-  const StageOptions b = stage_options_from_json(j, "f.json", "stage");
+  const StageOptions b = read_config(j, Where("f.json", "stage"), StageOptions{});
   EXPECT_EQ(b.algorithm, o.algorithm);
   EXPECT_EQ(b.local, o.local);
   EXPECT_EQ(b.max_evaluations, o.max_evaluations);
@@ -578,17 +580,17 @@ TEST(Search, StageOptionsSurviveAJsonRoundTrip) {
   EXPECT_EQ(b.ftol_rel, o.ftol_rel);
   EXPECT_EQ(b.ceres_max_iterations, o.ceres_max_iterations);
   EXPECT_EQ(b.ceres_relative_step, o.ceres_relative_step);
-  EXPECT_EQ(to_json(b), j);
+  EXPECT_EQ(to_json_fields(b), j);
 }
 
 TEST(Search, StageOptionsFromJsonUseDefaultsAndRejectBadInput) {
-  const StageOptions d = stage_options_from_json(nlohmann::json{{"algorithm", "ceres"}}, "f.json", "s");
+  const StageOptions d = read_config(nlohmann::json{{"algorithm", "ceres"}}, Where("f.json", "s"), StageOptions{});
   EXPECT_EQ(d.algorithm, Algorithm::ceres);
   EXPECT_EQ(d.max_evaluations, StageOptions{}.max_evaluations);
   EXPECT_EQ(d.seed, StageOptions{}.seed);
 
   const auto msg = [](const char* text) {
-    return message_of([&] { stage_options_from_json(nlohmann::json::parse(text), "f.json", "stages[0]"); });
+    return message_of([&] { read_config(nlohmann::json::parse(text), Where("f.json", "stages[0]"), StageOptions{}); });
   };
   EXPECT_NE(msg(R"({"max_evaluations": 10})").find("stages[0].algorithm: is required"), std::string::npos);
   EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "max_evals": 10})").find("stages[0].max_evals: unknown key"),

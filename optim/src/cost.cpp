@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/json_io.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/ranks.hpp"
 #include "smctune/sample.hpp"
 
@@ -139,25 +140,7 @@ CostSpec cost_spec_from_json(const json& node, const std::string& source, const 
   CostSpec c;
   c.scenarios = scenario_list_from_json(r, "scenarios", true);
   c.held_out = scenario_list_from_json(r, "held_out", false);
-  if (r.has("weights")) {
-    const JsonReader w = r.object("weights");
-    w.allow_keys({"tracking", "chattering", "effort", "saturation", "failure", "tracking_scale",
-                  "chattering_scale", "effort_scale"});
-    CostWeights& cw = c.weights;
-    const std::pair<const char*, double*> fields[] = {
-        {"tracking", &cw.tracking},       {"chattering", &cw.chattering},
-        {"effort", &cw.effort},           {"saturation", &cw.saturation},
-        {"failure", &cw.failure},   {"tracking_scale", &cw.tracking_scale},
-        {"chattering_scale", &cw.chattering_scale}, {"effort_scale", &cw.effort_scale}};
-    // ranges that keep every cost term finite (docs/TUNING.md)
-    for (const auto& [key, ptr] : fields) {
-      *ptr = w.get_number(key, *ptr);
-      if (std::string(key).find("scale") != std::string::npos)
-        check_range(source, w.field(key), *ptr, kMinCostScale, kMaxCostScale);
-      else
-        check_range(source, w.field(key), *ptr, 0, kMaxCostWeight);
-    }
-  }
+  if (r.has("weights")) c.weights = read_config(r.node().at("weights"), r.where("weights"), c.weights);
   const std::string agg = r.get_string("aggregation", "mean");
   if (agg == "mean") c.aggregation = Aggregation::mean;
   else if (agg == "worst") c.aggregation = Aggregation::worst;
@@ -172,17 +155,21 @@ CostSpec cost_spec_from_json(const json& node, const std::string& source, const 
   return c;
 }
 
+void CostWeights::validate(const Where& at) const {
+  for (const auto& [key, v] : {std::pair{"tracking", tracking}, {"chattering", chattering}, {"effort", effort},
+                               {"saturation", saturation}, {"failure", failure}})
+    (at / key).check_range(v, 0, kMaxCostWeight);
+  for (const auto& [key, v] : {std::pair{"tracking_scale", tracking_scale}, {"chattering_scale", chattering_scale},
+                               {"effort_scale", effort_scale}})
+    (at / key).check_range(v, kMinCostScale, kMaxCostScale);
+}
+
 json to_json(const CostSpec& c) {
-  const CostWeights& w = c.weights;
   json out = {{"scenarios", scenario_list_json(c.scenarios)},
           {"held_out", scenario_list_json(c.held_out)},
-          {"weights",
-           {{"tracking", w.tracking}, {"chattering", w.chattering}, {"effort", w.effort},
-            {"saturation", w.saturation}, {"failure", w.failure},
-            {"tracking_scale", w.tracking_scale}, {"chattering_scale", w.chattering_scale},
-            {"effort_scale", w.effort_scale}}},
+          {"weights", to_json_fields(c.weights)},
           {"aggregation", to_string(c.aggregation)}};
-  if (c.aggregation == Aggregation::cvar) out["cvar_alpha"] = w.cvar_alpha;
+  if (c.aggregation == Aggregation::cvar) out["cvar_alpha"] = c.weights.cvar_alpha;
   return out;
 }
 
@@ -273,28 +260,45 @@ CostBreakdown ScenarioSet::evaluate(const Gains& gains) const { return evaluate(
 
 namespace {
 
+/// Hands every number of a struct's field list (fields.hpp) to f(double&), counts and flags
+/// through a double exactly.
+template <class F>
+struct NumberArchive {
+  F& f;
+  void operator()(const char*, double& v) { f(v); }
+  void operator()(const char*, bool& v) {
+    double x = v ? 1 : 0;
+    f(x);
+    v = x != 0;
+  }
+  void operator()(const char*, std::size_t& v) {
+    double x = static_cast<double>(v);
+    f(x);
+    v = static_cast<std::size_t>(x);
+  }
+  void operator()(const char*, Vec6& v) {
+    for (int j = 0; j < kDof; ++j) f(v[j]);
+  }
+  template <class T>
+  void operator()(const char*, T& nested) {
+    T::fields(nested, *this);
+  }
+  template <class G>
+  void group(const char*, G&& fields) {
+    fields(*this);
+  }
+};
+
 /// Every number of a run's result, in a fixed order, for packing into doubles and back (the
-/// exchange between ranks): f(double&) for each; counts and flags go through a double exactly.
+/// exchange between ranks): f(double&) for each.
 template <class F>
 void visit_numbers(ScenarioCost& c, F&& f) {
   for (double* v : {&c.tracking, &c.chattering, &c.effort, &c.saturation, &c.failure, &c.total, &c.t_end}) f(*v);
   double status = c.status == RunStatus::failed ? 1 : 0;
   f(status);
   c.status = status != 0 ? RunStatus::failed : RunStatus::completed;
-  Metrics& m = c.metrics;
-  for (double* v : {&m.options.tool_band, &m.options.joint_band, &m.options.chatter_cutoff_hz,
-                    &m.options.steady_after, &m.duration, &m.tool_rms, &m.tool_mean, &m.tool_variance, &m.tool_max,
-                    &m.tool_steady_rms, &m.tool_steady_max, &m.tool_convergence_time, &m.torque_variation_total,
-                    &m.hf_power_share_total, &m.effort_total, &m.saturation_time_any, &m.sliding_rms_total})
-    f(*v);
-  double samples = static_cast<double>(m.samples), converged = m.tool_converged ? 1 : 0;
-  f(samples);
-  f(converged);
-  m.samples = static_cast<std::size_t>(samples);
-  m.tool_converged = converged != 0;
-  for (Vec6* v : {&m.joint_rms, &m.joint_max, &m.joint_convergence_time, &m.torque_variation, &m.hf_power_share,
-                  &m.effort, &m.saturation_time, &m.sliding_rms})
-    for (int j = 0; j < kDof; ++j) f((*v)[j]);
+  NumberArchive<F> numbers{f};
+  Metrics::fields(c.metrics, numbers);
 }
 
 void pack(ScenarioCost& c, std::vector<double>& out) {

@@ -13,6 +13,7 @@
 #include <ceres/ceres.h>
 #include <nlopt.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "stage_run.hpp"
 
@@ -23,20 +24,6 @@ namespace {
 using detail::Halt;
 using detail::StageRun;
 using detail::halt_words;
-
-struct AlgorithmName {
-  Algorithm algorithm;
-  const char* name;
-};
-constexpr AlgorithmName kAlgorithms[] = {
-    {Algorithm::gn_esch, "gn_esch"},         {Algorithm::gn_isres, "gn_isres"},
-    {Algorithm::gn_crs2_lm, "gn_crs2_lm"},   {Algorithm::gn_direct_l, "gn_direct_l"},
-    {Algorithm::gn_mlsl_lds, "gn_mlsl_lds"}, {Algorithm::ln_bobyqa, "ln_bobyqa"},
-    {Algorithm::ln_sbplx, "ln_sbplx"},       {Algorithm::ceres, "ceres"},
-    {Algorithm::pg_cmaes, "pg_cmaes"},       {Algorithm::pg_sade, "pg_sade"},
-    {Algorithm::pg_pso, "pg_pso"},           {Algorithm::random, "random"},
-    {Algorithm::polish, "polish"},
-};
 
 bool is_pagmo(Algorithm a) {
   return a == Algorithm::pg_cmaes || a == Algorithm::pg_sade || a == Algorithm::pg_pso;
@@ -75,10 +62,6 @@ const char* nlopt_result_words(nlopt::result r) {
   }
 }
 
-std::string field_name(const std::string& prefix, const char* key) {
-  return prefix.empty() ? std::string(key) : prefix + "." + key;
-}
-
 double nlopt_objective(const std::vector<double>& x, std::vector<double>& /*grad*/, void* data) {
   double cost = 0;
   // nlopt.hpp turns any exception into a forced stop, but only forced_stop keeps its meaning (the
@@ -106,7 +89,7 @@ std::string run_nlopt(StageRun& run, const Objective& objective, const StageOpti
   if (options.algorithm == Algorithm::gn_mlsl_lds) {
     // NLopt 2.7.1 crashes with MLSL's default local optimiser: always give one. Each local search
     // gets a tenth of the stage budget (at least 10 (n + 1)), so that several basins are explored.
-    nlopt::opt local(nlopt_algorithm(options.local), n);
+    nlopt::opt local(nlopt_algorithm(*options.local), n);
     local.set_lower_bounds(0.0);
     local.set_upper_bounds(1.0);
     local.set_xtol_rel(options.xtol_rel);
@@ -296,99 +279,55 @@ std::string run_polish(StageRun& run, const Objective& objective, const StageOpt
 
 }  // namespace
 
-const char* to_string(Algorithm a) {
-  for (const AlgorithmName& e : kAlgorithms)
-    if (e.algorithm == a) return e.name;
-  return "?";
-}
-
 std::vector<std::string> algorithm_names() {
   std::vector<std::string> names;
-  for (const AlgorithmName& e : kAlgorithms) names.emplace_back(e.name);
+  for (const EnumName<Algorithm>& e : kAlgorithms) names.emplace_back(e.name);
   return names;
 }
 
 Algorithm algorithm_from_string(const std::string& name, const std::string& source,
                                 const std::string& field) {
   std::string valid;
-  for (const AlgorithmName& e : kAlgorithms) {
-    if (name == e.name) return e.algorithm;
+  for (const EnumName<Algorithm>& e : kAlgorithms) {
+    if (name == e.name) return e.value;
     valid += (valid.empty() ? "" : ", ") + std::string(e.name);
   }
   throw InputError(source + ": " + field + ": unknown algorithm \"" + name + "\" (valid: " + valid +
                    ")");
 }
 
-void StageOptions::validate(const std::string& source, const std::string& prefix) const {
-  const auto f = [&](const char* key) { return field_name(prefix, key); };
-  if (!is_local(local))
-    fail(source, f("local"), "must be ln_bobyqa or ln_sbplx", std::string("\"") + to_string(local) + "\"");
-  if (!(max_evaluations > 0 && max_evaluations <= kMaxEvaluations))
-    fail(source, f("max_evaluations"), "must be in [1, 100000000]", static_cast<double>(max_evaluations));
-  if (!(max_seconds >= 0) || !std::isfinite(max_seconds))
-    fail(source, f("max_seconds"), "must be finite and >= 0 (0 = no limit)", max_seconds);
-  if (!(population >= 0))
-    fail(source, f("population"), "must be >= 0 (0 = NLopt's default)", population);
-  if (!(xtol_rel >= 0) || !std::isfinite(xtol_rel))
-    fail(source, f("xtol_rel"), "must be finite and >= 0", xtol_rel);
-  if (!(ftol_rel >= 0) || !std::isfinite(ftol_rel))
-    fail(source, f("ftol_rel"), "must be finite and >= 0", ftol_rel);
-  if (!(ceres_max_iterations > 0))
-    fail(source, f("ceres_max_iterations"), "must be > 0", ceres_max_iterations);
-  if (!(ceres_relative_step > 0 && ceres_relative_step < 0.5))
-    fail(source, f("ceres_relative_step"), "must be in (0, 0.5)", ceres_relative_step);
-  check_range(source, f("polish_step"), polish_step, 0, 0.25, true);
+void read_value(const nlohmann::json& v, const Where& at, Algorithm& out) {
+  if (!v.is_string()) at.fail("must be a string naming an algorithm", format_json(v));
+  out = algorithm_from_string(v.get<std::string>(), at.file(), at.field());
 }
 
-StageOptions stage_options_from_json(const nlohmann::json& node, const std::string& source,
-                                     const std::string& prefix) {
-  const JsonReader r(node, source, prefix);
-  r.allow_keys({"algorithm", "local", "max_evaluations", "max_seconds", "seed", "population",
-                "xtol_rel", "ftol_rel", "ceres_max_iterations", "ceres_relative_step", "polish_step"});
-  StageOptions o;
-  o.algorithm = algorithm_from_string(r.get_string("algorithm"), source, r.field("algorithm"));
+void StageOptions::validate(const Where& at) const {
   // MLSL's local optimiser is always explicit (NLopt's default crashes); other stages have none
-  if (o.algorithm == Algorithm::gn_mlsl_lds)
-    o.local = algorithm_from_string(r.get_string("local"), source, r.field("local"));
-  else if (r.has("local"))
-    fail(source, r.field("local"), "is only for gn_mlsl_lds stages", r.node().at("local").dump());
-
-  constexpr long long kIntMax = std::numeric_limits<int>::max();
-  o.max_evaluations = static_cast<long>(
-      r.get_integer_in("max_evaluations", o.max_evaluations, 1, kMaxEvaluations));
-  o.population = static_cast<int>(r.get_integer_in("population", o.population, 0, kIntMax));
-  o.ceres_max_iterations =
-      static_cast<int>(r.get_integer_in("ceres_max_iterations", o.ceres_max_iterations, 1, kIntMax));
-  o.seed = r.get_seed("seed", o.seed);  // the full unsigned 64-bit range, as to_json writes it
-  o.max_seconds = r.get_number("max_seconds", o.max_seconds);
-  o.xtol_rel = r.get_number("xtol_rel", o.xtol_rel);
-  o.ftol_rel = r.get_number("ftol_rel", o.ftol_rel);
-  o.ceres_relative_step = r.get_number("ceres_relative_step", o.ceres_relative_step);
-  o.polish_step = r.get_number("polish_step", o.polish_step);
-  o.validate(source, prefix);
-  return o;
-}
-
-nlohmann::json to_json(const StageOptions& o) {
-  nlohmann::json j{
-      {"algorithm", to_string(o.algorithm)},
-      {"max_evaluations", o.max_evaluations},
-      {"max_seconds", o.max_seconds},
-      {"seed", o.seed},
-      {"population", o.population},
-      {"xtol_rel", o.xtol_rel},
-      {"ftol_rel", o.ftol_rel},
-      {"ceres_max_iterations", o.ceres_max_iterations},
-      {"ceres_relative_step", o.ceres_relative_step},
-      {"polish_step", o.polish_step},
-  };
-  if (o.algorithm == Algorithm::gn_mlsl_lds) j["local"] = to_string(o.local);
-  return j;
+  if (algorithm == Algorithm::gn_mlsl_lds && !local) (at / "local").fail("is required", "nothing");
+  if (algorithm != Algorithm::gn_mlsl_lds && local)
+    (at / "local").fail("is only for gn_mlsl_lds stages", std::string("\"") + to_string(*local) + "\"");
+  if (local && !is_local(*local))
+    (at / "local").fail("must be ln_bobyqa or ln_sbplx", std::string("\"") + to_string(*local) + "\"");
+  if (!(max_evaluations > 0 && max_evaluations <= kMaxEvaluations))
+    (at / "max_evaluations").fail("must be in [1, " + std::to_string(kMaxEvaluations) + "]", std::to_string(max_evaluations));
+  if (!(max_seconds >= 0) || !std::isfinite(max_seconds))
+    (at / "max_seconds").fail("must be finite and >= 0 (0 = no limit)", max_seconds);
+  if (!(population >= 0)) (at / "population").fail("must be >= 0 (0 = the algorithm's default)", population);
+  if (!(xtol_rel >= 0) || !std::isfinite(xtol_rel)) (at / "xtol_rel").fail("must be finite and >= 0", xtol_rel);
+  if (!(ftol_rel >= 0) || !std::isfinite(ftol_rel)) (at / "ftol_rel").fail("must be finite and >= 0", ftol_rel);
+  if (!(ceres_max_iterations > 0)) (at / "ceres_max_iterations").fail("must be > 0", ceres_max_iterations);
+  if (!(ceres_relative_step > 0 && ceres_relative_step < 0.5))
+    (at / "ceres_relative_step").fail("must be in (0, 0.5)", ceres_relative_step);
+  (at / "polish_step").check_range(polish_step, 0, 0.25, true);
 }
 
 StageResult run_stage(const Objective& objective, const StageOptions& options,
                       const Eigen::VectorXd& start, SearchMonitor& monitor) {
-  options.validate("run_stage", "options");
+  try {  // options reach here validated (job files, the CLI): a bad one is the program's defect
+    options.validate(Where("run_stage", "options"));
+  } catch (const InputError& e) {
+    throw std::invalid_argument(e.what());
+  }
   const int n = objective.dim;
   if (n <= 0) throw std::invalid_argument("run_stage: objective.dim must be > 0, got " + std::to_string(n));
   if (!objective.cost) throw std::invalid_argument("run_stage: objective.cost must be set");

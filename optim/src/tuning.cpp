@@ -11,6 +11,7 @@
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/provenance.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/ranks.hpp"
 #include "smctune/sample.hpp"
 
@@ -46,7 +47,7 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
   for (std::size_t i = 0; i < stages.size(); ++i) {
     const std::string field = "pipeline[" + std::to_string(i) + "]";
-    j.pipeline.push_back(stage_options_from_json(stages[i], source, field));
+    j.pipeline.push_back(read_config(stages[i], Where(source, field), StageOptions{}));
     if (j.pipeline.back().algorithm == Algorithm::ceres && j.cost.aggregation != Aggregation::mean)
       fail(source, field + ".algorithm",
            "ceres minimises a sum of squares (the mean cost); use an NLopt stage with "
@@ -76,7 +77,7 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
 
 json to_json(const JobConfig& j) {
   json stages = json::array();
-  for (const StageOptions& s : j.pipeline) stages.push_back(to_json(s));
+  for (const StageOptions& s : j.pipeline) stages.push_back(to_json_fields(s));
   json out = {{"name", j.name},
           {"controller", j.space.law().name},
           {"start", to_json(j.space.base())},

@@ -17,7 +17,7 @@
 // string, a fixed-size vector (a JSON array of its size), per_joint(v) (one number for all six
 // joints or an array of 6), a 3x3 matrix (three rows), an enum with a name table (enum_names), a
 // struct with its own fields() (a nested object), or std::optional of one of these (written only
-// when set, read only when present). a.group("key", f) puts fields of the same struct into a
+// when set, read only when present). a.required("key", v) is a key even config files must give. a.group("key", f) puts fields of the same struct into a
 // nested JSON object. Unknown keys are rejected naming the allowed ones; with Presence::required
 // (result files) every non-optional key must be there.
 #include <cstdint>
@@ -137,6 +137,12 @@ class FieldReader {
     if constexpr (HasFields<std::decay_t<T>>::value) read_fields(*v, where_ / key, value, presence_);
     else read_value(*v, where_ / key, value);
   }
+  /// A key every file must give, config files too.
+  template <class T>
+  void required(const char* key, T& value) {
+    if (!node_.contains(key)) (where_ / key).fail("is required", "nothing");
+    (*this)(key, value);
+  }
   template <class T>
   void operator()(const char* key, std::optional<T>& value) {
     if (const nlohmann::json* v = find(key, false)) {
@@ -177,6 +183,10 @@ class FieldWriter {
   template <class T>
   void operator()(const char* key, const std::optional<T>& value) {
     if (value) out_[key] = write_value(*value);
+  }
+  template <class T>
+  void required(const char* key, const T& value) {
+    (*this)(key, value);
   }
   template <class F>
   void group(const char* key, F&& fields) {

@@ -14,6 +14,8 @@
 
 namespace smctune {
 
+class Where;
+
 struct SampleSpec;
 
 /// One closed-loop run of the scenario set: a shipped or file experiment with optional overrides.
@@ -71,6 +73,21 @@ struct CostWeights {
   /// The CVaR aggregation's share of worst scenarios, in (0, 1] (1: the mean); "cvar_alpha" of the
   /// cost, beside "aggregation", not of "weights".
   double cvar_alpha = 0.1;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: the cost's "weights" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("tracking", s.tracking);
+    a("chattering", s.chattering);
+    a("effort", s.effort);
+    a("saturation", s.saturation);
+    a("failure", s.failure);
+    a("tracking_scale", s.tracking_scale);
+    a("chattering_scale", s.chattering_scale);
+    a("effort_scale", s.effort_scale);
+  }
+  /// Weights in [0, kMaxCostWeight], scales in [kMinCostScale, kMaxCostScale] (every term finite).
+  void validate(const Where& at) const;
 };
 
 struct CostSpec {

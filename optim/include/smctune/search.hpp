@@ -5,13 +5,18 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/names.hpp"
+
 namespace smctune {
+
+class Where;
 
 /// What the optimisers minimise. `cost(u)` must be finite for every u (penalties, not NaN); u may
 /// lie slightly outside [0,1] when Ceres differentiates at a bound; run_stage clamps every point
@@ -42,10 +47,22 @@ enum class Algorithm {
   random,       ///< uniform random search in the box: a baseline for the others
   polish,       ///< coordinate pattern search down to `polish_step`, then the objective's candidates
 };
-const char* to_string(Algorithm a);
+inline constexpr EnumName<Algorithm> kAlgorithms[] = {
+    {Algorithm::gn_esch, "gn_esch"},         {Algorithm::gn_isres, "gn_isres"},
+    {Algorithm::gn_crs2_lm, "gn_crs2_lm"},   {Algorithm::gn_direct_l, "gn_direct_l"},
+    {Algorithm::gn_mlsl_lds, "gn_mlsl_lds"}, {Algorithm::ln_bobyqa, "ln_bobyqa"},
+    {Algorithm::ln_sbplx, "ln_sbplx"},       {Algorithm::ceres, "ceres"},
+    {Algorithm::pg_cmaes, "pg_cmaes"},       {Algorithm::pg_sade, "pg_sade"},
+    {Algorithm::pg_pso, "pg_pso"},           {Algorithm::random, "random"},
+    {Algorithm::polish, "polish"},
+};
+constexpr const auto& enum_names(Algorithm) { return kAlgorithms; }
+inline const char* to_string(Algorithm a) { return enum_name(a); }
 /// Throws InputError "<source>: <field>: unknown algorithm "x" (valid: gn_esch, ...)".
 Algorithm algorithm_from_string(const std::string& name, const std::string& source,
                                 const std::string& field);
+/// A stage's "algorithm" or "local" field (fields.hpp), with algorithm_from_string's message.
+void read_value(const nlohmann::json& v, const Where& at, Algorithm& out);
 std::vector<std::string> algorithm_names();
 
 /// The largest evaluation budget of a stage, in job files and on the command line alike.
@@ -54,8 +71,9 @@ inline constexpr long kMaxEvaluations = 100000000;
 /// One stage of a search. Defaults are a reasonable global stage.
 struct StageOptions {
   Algorithm algorithm = Algorithm::gn_esch;
-  /// The local optimiser of gn_mlsl_lds; a job file must name it for MLSL and may not elsewhere.
-  Algorithm local = Algorithm::ln_bobyqa;
+  /// The local optimiser of gn_mlsl_lds (ln_bobyqa or ln_sbplx): set for MLSL and only there; a
+  /// job file must name it for MLSL and may not elsewhere.
+  std::optional<Algorithm> local;
   long max_evaluations = 300;              ///< in [1, kMaxEvaluations]: cost evaluations of this stage
   double max_seconds = 0;                  ///< wall-clock budget of this stage, 0 = none, >= 0
   std::uint64_t seed = 1;                  ///< NLopt's generator is reseeded with it per stage
@@ -68,11 +86,25 @@ struct StageOptions {
   /// halves when no single-parameter step +-step improves, and stops at this step once neither
   /// such a step nor a candidate of the objective improves (docs/TUNING.md).
   double polish_step = 0.01;
-  void validate(const std::string& source, const std::string& prefix) const;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a stage of a job's "pipeline"
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("algorithm", s.algorithm);
+    a("local", s.local);
+    a("max_evaluations", s.max_evaluations);
+    a("max_seconds", s.max_seconds);
+    a("seed", s.seed);
+    a("population", s.population);
+    a("xtol_rel", s.xtol_rel);
+    a("ftol_rel", s.ftol_rel);
+    a("ceres_max_iterations", s.ceres_max_iterations);
+    a("ceres_relative_step", s.ceres_relative_step);
+    a("polish_step", s.polish_step);
+  }
+  /// Every constraint; InputError naming `at` (the stage's path) and the field.
+  void validate(const Where& at) const;
 };
-StageOptions stage_options_from_json(const nlohmann::json& node, const std::string& source,
-                                     const std::string& prefix);
-nlohmann::json to_json(const StageOptions& options);
 
 /// One cost evaluation, as seen by a monitor.
 struct Evaluation {
