@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/kinematics.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/trajectory.hpp"
 
 using namespace smctune;
@@ -474,13 +475,13 @@ TEST_F(Trajectory, JointVelocityLimitIsRejected) {
 // ---------------------------------------------------------------------------------------------
 // The spec and its JSON form
 
-TEST(ReferenceSpec, DefaultsAreValid) { EXPECT_NO_THROW(ReferenceSpec().validate("x")); }
+TEST(ReferenceSpec, DefaultsAreValid) { EXPECT_NO_THROW(ReferenceSpec().validate(Where("x", "reference"))); }
 
 TEST(ReferenceSpec, BadValuesAreRejectedNamingTheField) {
   auto check = [](const std::function<void(ReferenceSpec&)>& edit, const std::string& field) {
     ReferenceSpec s;
     edit(s);
-    const std::string msg = error_of([&] { s.validate("exp.json"); });
+    const std::string msg = error_of([&] { s.validate(Where("exp.json", "reference")); });
     EXPECT_TRUE(contains(msg, "exp.json: " + field + ": ")) << field << ": " << msg;
   };
   check([](ReferenceSpec& s) { s.path.radius = 0; }, "reference.path.radius");
@@ -504,12 +505,12 @@ TEST(ReferenceSpec, BadValuesAreRejectedNamingTheField) {
   // the message shows the value
   ReferenceSpec s;
   s.filter.order = 7;
-  EXPECT_TRUE(contains(error_of([&] { s.validate("x"); }), "(got 7)"));
+  EXPECT_TRUE(contains(error_of([&] { s.validate(Where("x", "reference")); }), "(got 7)"));
 }
 
 TEST(ReferenceSpec, JsonRejectsUnknownKeysAndShapes) {
   auto msg_of = [](const std::string& text) {
-    return error_of([&] { reference_spec_from_json(json::parse(text), "exp.json", "reference"); });
+    return error_of([&] { read_config(json::parse(text), Where("exp.json", "reference"), ReferenceSpec{}); });
   };
   std::string m = msg_of(R"({"duraton": 5})");
   EXPECT_TRUE(contains(m, "exp.json: reference.duraton: unknown key")) << m;
@@ -520,7 +521,7 @@ TEST(ReferenceSpec, JsonRejectsUnknownKeysAndShapes) {
   m = msg_of(R"({"singularity": {"min_sin_knee": 0.1}})");
   EXPECT_TRUE(contains(m, "reference.singularity.min_sin_knee: unknown key")) << m;
   m = msg_of(R"({"path": {"shape": "triangle"}})");
-  EXPECT_TRUE(contains(m, "reference.path.shape: unknown shape (valid: circle, square)")) << m;
+  EXPECT_TRUE(contains(m, "reference.path.shape: must be \"circle\" or \"square\"")) << m;
   EXPECT_TRUE(contains(m, "\"triangle\"")) << m;
   m = msg_of(R"({"path": {"radius": -1}})");
   EXPECT_TRUE(contains(m, "reference.path.radius: must be in (0, 100]")) << m;
@@ -537,9 +538,9 @@ TEST(ReferenceSpec, JsonRejectsUnknownKeysAndShapes) {
 TEST(ReferenceSpec, JsonKeepsTheBaseForMissingKeys) {
   ReferenceSpec base = paper_spec();
   base.path.radius = 0.07;
-  const ReferenceSpec s = reference_spec_from_json(
+  const ReferenceSpec s = read_config(
       json::parse(R"({"path": {"shape": "square", "noise": {"amplitude": 0.02}}, "dt": 0.002})"),
-      "exp.json", "reference", base);
+      Where("exp.json", "reference"), base);
   EXPECT_EQ(s.path.shape, PathShape::square);
   EXPECT_EQ(s.path.noise_amplitude, 0.02);
   EXPECT_EQ(s.dt, 0.002);
@@ -572,12 +573,12 @@ TEST(ReferenceSpec, JsonRoundTripIsExact) {
   s.min_shoulder_distance = 0.02;
   s.min_sin_elbow = 0.03;
   s.min_sin_wrist = 0.04;
-  const json j = to_json(s);
-  expect_same_spec(reference_spec_from_json(j, "mem", "reference"), s);
-  expect_same_spec(reference_spec_from_json(json::parse(j.dump()), "text", "reference"), s);
-  expect_same_spec(reference_spec_from_json(to_json(ReferenceSpec{}), "mem", "reference"),
-                   ReferenceSpec{});
-  EXPECT_EQ(to_json(reference_spec_from_json(j, "mem", "reference")), j);
+  const json j = to_json_fields(s);
+  const auto read = [](const json& doc, const char* file) { return read_config(doc, Where(file, "reference"), ReferenceSpec{}); };
+  expect_same_spec(read(j, "mem"), s);
+  expect_same_spec(read(json::parse(j.dump()), "text"), s);
+  expect_same_spec(read(to_json_fields(ReferenceSpec{}), "mem"), ReferenceSpec{});
+  EXPECT_EQ(to_json_fields(read(j, "mem")), j);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -612,7 +613,7 @@ TEST(ScaleWithReach, MultipliesTheFourLengthsAndNothingElse) {
   p.orientation_from_start = false;
   p.orientation = Eigen::AngleAxisd(0.3, Vec3::UnitY()).toRotationMatrix();
   p.scale_with_reach = true;
-  const PathSpec s = scaled_path(p, ur10, "x");
+  const PathSpec s = scaled_path(p, ur10, Where("x", "reference.path"));
   EXPECT_EQ(s.centre_offset, Vec3(p.centre_offset * k));
   EXPECT_EQ(s.radius, p.radius * k);
   EXPECT_EQ(s.side, p.side * k);
@@ -630,7 +631,7 @@ TEST(ScaleWithReach, MultipliesTheFourLengthsAndNothingElse) {
   expect_same_spec(a, b);
   // without the flag the path is returned as it is
   p.scale_with_reach = false;
-  a.path = scaled_path(p, ur10, "x");
+  a.path = scaled_path(p, ur10, Where("x", "reference.path"));
   b.path = p;
   expect_same_spec(a, b);
 }
@@ -671,12 +672,12 @@ TEST(ScaleWithReach, TheReferenceIsThePathWithTheLengthsScaledByHand) {
 }
 
 TEST(ScaleWithReach, IsReadFromJsonAndMustBeABoolean) {
-  const ReferenceSpec s = reference_spec_from_json(json::parse(R"({"path": {"scale_with_reach": true}})"),
-                                                   "exp.json", "reference");
+  const ReferenceSpec s =
+      read_config(json::parse(R"({"path": {"scale_with_reach": true}})"), Where("exp.json", "reference"), ReferenceSpec{});
   EXPECT_TRUE(s.path.scale_with_reach);
   EXPECT_FALSE(ReferenceSpec{}.path.scale_with_reach) << "off by default: existing files unchanged";
   const std::string m = error_of([] {
-    reference_spec_from_json(json::parse(R"({"path": {"scale_with_reach": 1}})"), "exp.json", "reference");
+    read_config(json::parse(R"({"path": {"scale_with_reach": 1}})"), Where("exp.json", "reference"), ReferenceSpec{});
   });
   EXPECT_TRUE(contains(m, "exp.json: reference.path.scale_with_reach: must be true or false (got 1)")) << m;
 }
@@ -694,7 +695,7 @@ TEST(ScaleWithReach, AnArmWithoutReachOrAScaledLengthOutOfRangeIsRejected) {
   EXPECT_EQ(m.find('\n'), std::string::npos) << m;
   // radius 90 m is accepted as given, but not once multiplied by the UR10's 1.449
   s.path.radius = 90;
-  m = error_of([&] { scaled_path(s.path, RobotModel(resolve_robot_params("ur10")), "exp.json"); });
+  m = error_of([&] { scaled_path(s.path, RobotModel(resolve_robot_params("ur10")), Where("exp.json", "reference.path")); });
   EXPECT_TRUE(contains(m, "exp.json: reference.path.scale_with_reach: scales radius by 1.44913 (ur10) "
                           "beyond 100 m (got 130.42")) << m;
 }

@@ -108,7 +108,7 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   check_file_name(e.name, source, "name");
   e.description = r.get_string("description", "");
   if (r.has("reference"))
-    e.reference = reference_spec_from_json(r.node().at("reference"), source, "reference");
+    e.reference = read_config(r.node().at("reference"), r.where("reference"), e.reference);
   if (r.has("plant")) e.plant = model_spec_from_json(r.node().at("plant"), source, "plant", e.plant);
   if (r.has("controller_model")) {
     const json& cm = r.node().at("controller_model");
@@ -152,7 +152,7 @@ Experiment load_experiment(const std::string& name_or_path) {
 json to_json(const Experiment& e) {
   return {{"name", e.name},
           {"description", e.description},
-          {"reference", to_json(e.reference)},
+          {"reference", to_json_fields(e.reference)},
           {"plant", to_json(e.plant)},
           {"controller_model", to_json(e.controller_model)},
           {"disturbance", to_json_fields(e.disturbance)},

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
 
@@ -151,168 +152,48 @@ std::size_t sample_count(double duration, double dt) {
   return static_cast<std::size_t>(std::llround(duration / dt)) + 1;
 }
 
-void check_finite(const std::string& source, const std::string& field, double v) {
-  if (!std::isfinite(v)) fail(source, field, "must be finite", v);
-}
-
-void check_positive(const std::string& source, const std::string& field, double v) {
-  check_finite(source, field, v);
-  if (!(v > 0)) fail(source, field, "must be > 0", v);
-}
-
-PathShape parse_shape(const JsonReader& r, const char* key, PathShape fallback) {
-  if (!r.has(key)) return fallback;
-  const std::string s = r.get_string(key);
-  for (PathShape shape : {PathShape::circle, PathShape::square})
-    if (s == to_string(shape)) return shape;
-  fail(r.source(), r.field(key), "unknown shape (valid: circle, square)", "\"" + s + "\"");
+void check_positive(const Where& at, double v) {
+  if (!std::isfinite(v)) at.fail("must be finite", v);
+  if (!(v > 0)) at.fail("must be > 0", v);
 }
 
 }  // namespace
 
-const char* to_string(PathShape shape) {
-  switch (shape) {
-    case PathShape::circle: return "circle";
-    case PathShape::square: return "square";
+void ReferenceSpec::validate(const Where& at) const {
+  const Where p = at / "path", f = at / "filter", g = at / "singularity";
+  for (std::size_t k = 0; k < 3; ++k) {
+    (p / "centre_offset")[k].check_range(path.centre_offset[static_cast<Eigen::Index>(k)], -kMaxLength, kMaxLength);
+    (p / "centre")[k].check_range(path.centre[static_cast<Eigen::Index>(k)], -kMaxLength, kMaxLength);
   }
-  return "?";
-}
-
-void ReferenceSpec::validate(const std::string& source, const std::string& prefix) const {
-  const std::string pp = prefix.empty() ? "path" : prefix + ".path";
-  const std::string fp = prefix.empty() ? "filter" : prefix + ".filter";
-  const std::string sp = prefix.empty() ? "singularity" : prefix + ".singularity";
-  const auto top = [&](const char* f) { return prefix.empty() ? std::string(f) : prefix + "." + f; };
-
-  for (int k = 0; k < 3; ++k) {
-    check_range(source, pp + ".centre_offset[" + std::to_string(k) + "]", path.centre_offset[k], -kMaxLength, kMaxLength);
-    check_range(source, pp + ".centre[" + std::to_string(k) + "]", path.centre[k], -kMaxLength, kMaxLength);
-  }
-  check_range(source, pp + ".radius", path.radius, 0, kMaxLength, true);
-  check_range(source, pp + ".side", path.side, 0, kMaxLength, true);
-  check_positive(source, pp + ".period", path.period);
-  check_finite(source, pp + ".start_angle", path.start_angle);
-  if (path.direction != 1 && path.direction != -1)
-    fail(source, pp + ".direction", "must be 1 or -1", std::to_string(path.direction));
+  (p / "radius").check_range(path.radius, 0, kMaxLength, true);
+  (p / "side").check_range(path.side, 0, kMaxLength, true);
+  check_positive(p / "period", path.period);
+  if (!std::isfinite(path.start_angle)) (p / "start_angle").fail("must be finite", path.start_angle);
+  if (path.direction != 1 && path.direction != -1) (p / "direction").fail("must be 1 or -1", std::to_string(path.direction));
   const Mat3& R = path.orientation;
-  if (!R.allFinite()) fail(source, pp + ".orientation", "must be finite", format_matrix(R));
-  if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
-      std::abs(R.determinant() - 1) > 1e-9)
-    fail(source, pp + ".orientation", "must be a rotation matrix (orthonormal, det 1)", format_matrix(R));
-  check_range(source, pp + ".noise.amplitude", path.noise_amplitude, 0, kMaxLength);
-  check_positive(source, pp + ".noise.period", path.noise_period);
+  if (!R.allFinite()) (p / "orientation").fail("must be finite", format_matrix(R));
+  if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-9 || std::abs(R.determinant() - 1) > 1e-9)
+    (p / "orientation").fail("must be a rotation matrix (orthonormal, det 1)", format_matrix(R));
+  (p / "noise.amplitude").check_range(path.noise_amplitude, 0, kMaxLength);
+  check_positive(p / "noise.period", path.noise_period);
 
-  check_positive(source, fp + ".cutoff_hz", filter.cutoff_hz);
-  if (filter.order < 2 || filter.order > kMaxOrder)
-    fail(source, fp + ".order", "must be an integer in 2..6", std::to_string(filter.order));
+  check_positive(f / "cutoff_hz", filter.cutoff_hz);
+  if (filter.order < 2 || filter.order > kMaxOrder) (f / "order").fail("must be an integer in 2..6", std::to_string(filter.order));
 
-  for (int i = 0; i < kDof; ++i)
-    check_range(source, top("q_start") + "[" + std::to_string(i) + "]", q_start[i], -kMaxJointAngle, kMaxJointAngle);
-  check_range(source, top("duration"), duration, 0, kMaxDuration, true);
-  check_positive(source, top("dt"), dt);
-  if (dt > duration) fail(source, top("dt"), "must not exceed duration " + num(duration), dt);
-  if (duration / dt > kMaxSamples)
-    fail(source, top("dt"), "gives more than 1e7 samples over duration " + num(duration), dt);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
+    (at / "q_start")[i].check_range(q_start[static_cast<Eigen::Index>(i)], -kMaxJointAngle, kMaxJointAngle);
+  (at / "duration").check_range(duration, 0, kMaxDuration, true);
+  check_positive(at / "dt", dt);
+  if (dt > duration) (at / "dt").fail("must not exceed duration " + num(duration), dt);
+  if (duration / dt > kMaxSamples) (at / "dt").fail("gives more than 1e7 samples over duration " + num(duration), dt);
   if (path.noise_amplitude > 0 && duration / path.noise_period > kMaxSamples)
-    fail(source, pp + ".noise.period",
-         "gives more than 1e7 noise knots over duration " + num(duration), path.noise_period);
+    (p / "noise.period").fail("gives more than 1e7 noise knots over duration " + num(duration), path.noise_period);
 
-  const std::pair<const char*, double> mins[] = {{".min_shoulder_distance", min_shoulder_distance},
-                                                 {".min_sin_elbow", min_sin_elbow},
-                                                 {".min_sin_wrist", min_sin_wrist}};
-  for (const auto& [name, v] : mins) {
-    check_finite(source, sp + name, v);
-    if (v < 0) fail(source, sp + name, "must be >= 0", v);
+  for (const auto& [name, v] : {std::pair{"min_shoulder_distance", min_shoulder_distance},
+                                {"min_sin_elbow", min_sin_elbow}, {"min_sin_wrist", min_sin_wrist}}) {
+    if (!std::isfinite(v)) (g / name).fail("must be finite", v);
+    if (v < 0) (g / name).fail("must be >= 0", v);
   }
-}
-
-ReferenceSpec reference_spec_from_json(const json& node, const std::string& source,
-                                       const std::string& prefix, ReferenceSpec base) {
-  ReferenceSpec s = std::move(base);
-  const JsonReader r(node, source, prefix);
-  r.allow_keys({"path", "filter", "q_start", "duration", "dt", "singularity"});
-
-  if (r.has("path")) {
-    const JsonReader p = r.object("path");
-    p.allow_keys({"shape", "centre_from_start", "centre_offset", "centre", "radius", "side",
-                  "period", "start_angle", "direction", "orientation_from_start", "orientation",
-                  "noise", "scale_with_reach"});
-    PathSpec& ps = s.path;
-    ps.shape = parse_shape(p, "shape", ps.shape);
-    ps.centre_from_start = p.get_bool("centre_from_start", ps.centre_from_start);
-    if (p.has("centre_offset")) ps.centre_offset = p.get_vec<3>("centre_offset");
-    if (p.has("centre")) ps.centre = p.get_vec<3>("centre");
-    ps.radius = p.get_number("radius", ps.radius);
-    ps.side = p.get_number("side", ps.side);
-    ps.period = p.get_number("period", ps.period);
-    ps.start_angle = p.get_number("start_angle", ps.start_angle);
-    if (p.has("direction")) {
-      const long long d = p.get_integer("direction");
-      if (d != 1 && d != -1) fail(source, p.field("direction"), "must be 1 or -1", std::to_string(d));
-      ps.direction = static_cast<int>(d);
-    }
-    ps.orientation_from_start = p.get_bool("orientation_from_start", ps.orientation_from_start);
-    if (p.has("orientation")) ps.orientation = p.get_mat3("orientation");
-    if (p.has("noise")) {
-      const JsonReader n = p.object("noise");
-      n.allow_keys({"amplitude", "period", "seed"});
-      ps.noise_amplitude = n.get_number("amplitude", ps.noise_amplitude);
-      ps.noise_period = n.get_number("period", ps.noise_period);
-      ps.noise_seed = n.get_seed("seed", ps.noise_seed);
-    }
-    ps.scale_with_reach = p.get_bool("scale_with_reach", ps.scale_with_reach);
-  }
-  if (r.has("filter")) {
-    const JsonReader f = r.object("filter");
-    f.allow_keys({"cutoff_hz", "order"});
-    s.filter.cutoff_hz = f.get_number("cutoff_hz", s.filter.cutoff_hz);
-    if (f.has("order")) {
-      const long long o = f.get_integer("order");
-      if (o < 2 || o > kMaxOrder)
-        fail(source, f.field("order"), "must be an integer in 2..6", std::to_string(o));
-      s.filter.order = static_cast<int>(o);
-    }
-  }
-  if (r.has("q_start")) s.q_start = r.get_vec<kDof>("q_start");
-  s.duration = r.get_number("duration", s.duration);
-  s.dt = r.get_number("dt", s.dt);
-  if (r.has("singularity")) {
-    const JsonReader g = r.object("singularity");
-    g.allow_keys({"min_shoulder_distance", "min_sin_elbow", "min_sin_wrist"});
-    s.min_shoulder_distance = g.get_number("min_shoulder_distance", s.min_shoulder_distance);
-    s.min_sin_elbow = g.get_number("min_sin_elbow", s.min_sin_elbow);
-    s.min_sin_wrist = g.get_number("min_sin_wrist", s.min_sin_wrist);
-  }
-  s.validate(source, prefix);
-  return s;
-}
-
-json to_json(const ReferenceSpec& s) {
-  const PathSpec& p = s.path;
-  return {
-      {"path",
-       {{"shape", to_string(p.shape)},
-        {"centre_from_start", p.centre_from_start},
-        {"centre_offset", vec_json(p.centre_offset)},
-        {"centre", vec_json(p.centre)},
-        {"radius", p.radius},
-        {"side", p.side},
-        {"period", p.period},
-        {"start_angle", p.start_angle},
-        {"direction", p.direction},
-        {"orientation_from_start", p.orientation_from_start},
-        {"orientation", mat_json(p.orientation)},
-        {"noise", {{"amplitude", p.noise_amplitude}, {"period", p.noise_period}, {"seed", p.noise_seed}}},
-        {"scale_with_reach", p.scale_with_reach}}},
-      {"filter", {{"cutoff_hz", s.filter.cutoff_hz}, {"order", s.filter.order}}},
-      {"q_start", vec_json(s.q_start)},
-      {"duration", s.duration},
-      {"dt", s.dt},
-      {"singularity",
-       {{"min_shoulder_distance", s.min_shoulder_distance},
-        {"min_sin_elbow", s.min_sin_elbow},
-        {"min_sin_wrist", s.min_sin_wrist}}},
-  };
 }
 
 double reach_scale(const RobotModel& model) {
@@ -320,14 +201,12 @@ double reach_scale(const RobotModel& model) {
   return (std::abs(p.links[1].a) + std::abs(p.links[2].a)) / kUr5Reach;
 }
 
-PathSpec scaled_path(const PathSpec& path, const RobotModel& model, const std::string& source,
-                     const std::string& prefix) {
+PathSpec scaled_path(const PathSpec& path, const RobotModel& model, const Where& at) {
   if (!path.scale_with_reach) return path;
-  const std::string field = (prefix.empty() ? "path" : prefix + ".path") + ".scale_with_reach";
+  const Where flag = at / "scale_with_reach";
   const double k = reach_scale(model);
   if (!(k > 0))
-    fail(source, field, "needs an arm whose reach |a2| + |a3| is > 0 (" + model.name() + ")",
-         k * kUr5Reach);
+    flag.fail("needs an arm whose reach |a2| + |a3| is > 0 (" + model.name() + ")", k * kUr5Reach);
   PathSpec s = path;
   s.centre_offset *= k;
   s.radius *= k;
@@ -336,8 +215,7 @@ PathSpec scaled_path(const PathSpec& path, const RobotModel& model, const std::s
   // the same bounds as ReferenceSpec::validate, reported against the flag that broke them
   const auto bound = [&](const std::string& what, double v) {
     if (!(std::abs(v) <= kMaxLength))
-      fail(source, field, "scales " + what + " by " + num(k) + " (" + model.name() + ") beyond " +
-                              num(kMaxLength) + " m", v);
+      flag.fail("scales " + what + " by " + num(k) + " (" + model.name() + ") beyond " + num(kMaxLength) + " m", v);
   };
   for (int i = 0; i < 3; ++i) bound("centre_offset[" + std::to_string(i) + "]", s.centre_offset[i]);
   bound("radius", s.radius);
@@ -404,9 +282,9 @@ FilteredSignal filter_signal(const FilterSpec& filter, double dt, const std::vec
 
 Reference make_reference(const RobotModel& model, const ReferenceSpec& spec,
                          const std::string& source) {
-  spec.validate(source);
+  spec.validate(Where(source, "reference"));
   const std::string where = source + ": reference: ";
-  const PathSpec path = scaled_path(spec.path, model, source);  // the lengths fitted to the arm
+  const PathSpec path = scaled_path(spec.path, model, Where(source, "reference.path"));  // fitted to the arm
   const Pose T0 = tool_pose(model, spec.q_start);
   const Vec3 centre = path.centre_from_start ? Vec3(T0.translation() + path.centre_offset)
                                              : path.centre;

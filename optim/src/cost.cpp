@@ -239,7 +239,7 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
     if (s.initial_error) e.initial_error = *s.initial_error;
     check_plant_engine(e, source, "scenario " + std::to_string(i) + " (" + s.label() + "): plant");
     // scenarios that differ only in the plant (sampled sets) share one reference: built once, copied
-    const std::string key = to_json(e.reference).dump() + to_json(e.controller_model).dump();
+    const std::string key = to_json_fields(e.reference).dump() + to_json(e.controller_model).dump();
     const auto same = reference_of.find(key);
     if (same == reference_of.end()) {
       scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), source + " (" + s.label() + ")"));

@@ -9,11 +9,16 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "smctune/model.hpp"
+#include "smctune/names.hpp"
 
 namespace smctune {
 
+class Where;
+
 enum class PathShape { circle, square };
-const char* to_string(PathShape shape);
+inline constexpr EnumName<PathShape> kPathShapes[] = {{PathShape::circle, "circle"}, {PathShape::square, "square"}};
+constexpr const auto& enum_names(PathShape) { return kPathShapes; }
+inline const char* to_string(PathShape shape) { return enum_name(shape); }
 
 /// The path of the tool point (flange origin) and the held orientation. Defaults: PAPER-READING.md.
 struct PathSpec {
@@ -46,6 +51,28 @@ struct PathSpec {
   /// The absolute `centre`, the period, start angle and noise period are not scaled. Default false:
   /// the lengths are used as given.
   bool scale_with_reach = false;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a reference's "path" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("shape", s.shape);
+    a("centre_from_start", s.centre_from_start);
+    a("centre_offset", s.centre_offset);
+    a("centre", s.centre);
+    a("radius", s.radius);
+    a("side", s.side);
+    a("period", s.period);
+    a("start_angle", s.start_angle);
+    a("direction", s.direction);
+    a("orientation_from_start", s.orientation_from_start);
+    a("orientation", s.orientation);
+    a.group("noise", [&](auto& g) {
+      g("amplitude", s.noise_amplitude);
+      g("period", s.noise_period);
+      g("seed", s.noise_seed);
+    });
+    a("scale_with_reach", s.scale_with_reach);
+  }
 };
 
 /// The UR5's reach |a2| + |a3| = 0.425 + 0.39225 m (paper Table 1): the length scale_with_reach
@@ -55,15 +82,21 @@ inline constexpr double kUr5Reach = 0.425 + 0.39225;
 double reach_scale(const RobotModel& model);
 /// The path make_reference follows: `path` itself if scale_with_reach is false, else `path` with
 /// centre_offset, radius, side and noise_amplitude multiplied by reach_scale(model) (the flag stays
-/// set). Throws InputError naming `source` and "<prefix>.path.scale_with_reach" if the robot's reach
-/// is 0 or a scaled length leaves the range ReferenceSpec::validate accepts.
-PathSpec scaled_path(const PathSpec& path, const RobotModel& model, const std::string& source,
-                     const std::string& prefix = "reference");
+/// set). Throws InputError naming `at` (the path, e.g. "reference.path") and its scale_with_reach if
+/// the robot's reach is 0 or a scaled length leaves the range ReferenceSpec::validate accepts.
+PathSpec scaled_path(const PathSpec& path, const RobotModel& model, const Where& at);
 
 /// State-variable filter: transfer function (w / (s + w))^order, w = 2 pi cutoff_hz, per joint.
 struct FilterSpec {
   double cutoff_hz = 3.0;  ///< > 0
   int order = 3;           ///< 2..6; order >= 3 makes qdd_d continuous
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a reference's "filter" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("cutoff_hz", s.cutoff_hz);
+    a("order", s.order);
+  }
 };
 
 inline constexpr double kMaxDuration = 3600.0;  ///< longest run [s]
@@ -81,15 +114,25 @@ struct ReferenceSpec {
   double min_shoulder_distance = 0.01;  ///< [m]
   double min_sin_elbow = 0.02;
   double min_sin_wrist = 0.02;
-  /// `prefix` is where the spec sits in the file, for field names ("reference.path.radius").
-  void validate(const std::string& source, const std::string& prefix = "reference") const;
-};
 
-/// Parses the "reference" object of an experiment file (keys as the fields above; unknown keys are
-/// errors). `base` supplies defaults for everything not given.
-ReferenceSpec reference_spec_from_json(const nlohmann::json& node, const std::string& source,
-                                       const std::string& prefix, ReferenceSpec base = {});
-nlohmann::json to_json(const ReferenceSpec& spec);
+  static constexpr bool kHasFields = true;  ///< fields.hpp: an experiment's "reference" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("path", s.path);
+    a("filter", s.filter);
+    a("q_start", s.q_start);
+    a("duration", s.duration);
+    a("dt", s.dt);
+    a.group("singularity", [&](auto& g) {
+      g("min_shoulder_distance", s.min_shoulder_distance);
+      g("min_sin_elbow", s.min_sin_elbow);
+      g("min_sin_wrist", s.min_sin_wrist);
+    });
+  }
+  /// Every constraint, the path's and the filter's included; `at` is where the spec sits in the
+  /// file ("reference"), for field names ("reference.path.radius").
+  void validate(const Where& at) const;
+};
 
 /// Sampled reference, N = round(duration / dt) + 1 samples at t_k = k dt.
 struct Reference {
