@@ -15,6 +15,7 @@ smctune_test(test_dynamics test_dynamics.cpp)
 smctune_test(test_kinematics test_kinematics.cpp)
 smctune_test(test_model_loader test_model_loader.cpp)
 smctune_test(test_files test_files.cpp)
+smctune_test(test_fields test_fields.cpp)
 
 # Cross-check against Orocos KDL (tests/kdl_chain.hpp builds the KDL chain; also used by bench/).
 smctune_test(test_kdl test_kdl.cpp)

@@ -555,6 +555,18 @@ TEST(Search, ValidationMessagesNameTheFieldAndValue) {
   }
 }
 
+TEST(Search, BadOptionsReachingRunStageAreADefectNotBadInput) {
+  // job files and the CLI validate every stage, so run_stage's own check fails only on a caller's
+  // bug: std::invalid_argument (a logic_error, exit code 3), never an InputError (exit code 2)
+  const Rastrigin f;
+  SearchMonitor m;
+  StageOptions o = options_for(Algorithm::gn_esch, 0);
+  EXPECT_THROW(run_stage(f.objective(), o, Eigen::Vector2d(0.2, 0.77), m), std::invalid_argument);
+  o = options_for(Algorithm::gn_mlsl_lds, 10);
+  o.local.reset();
+  EXPECT_THROW(run_stage(f.objective(), o, Eigen::Vector2d(0.2, 0.77), m), std::invalid_argument);
+}
+
 TEST(Search, StageOptionsSurviveAJsonRoundTrip) {
   StageOptions o;
   o.algorithm = Algorithm::gn_mlsl_lds;
