@@ -244,7 +244,7 @@ TEST(ParetoJobFile, RejectionsNameTheField) {
       {[](json& d) { d["controllers"] = {"pid"}; }, "controllers[0]: unknown controller"},
       {[](json& d) { d["spaces"] = {{"smc-ierl", json::object()}}; }, "spaces.smc-ierl: is not one of the job's controllers"},
       {[](json& d) { d["objectives"] = {"tracking"}; }, "objectives: must list 2 or 3"},
-      {[](json& d) { d["objectives"] = {"tracking", "speed"}; }, "objectives[1]: unknown objective"},
+      {[](json& d) { d["objectives"] = {"tracking", "speed"}; }, "objectives[1]: must be \"tracking\", \"chattering\" or \"effort\""},
       {[](json& d) { d["reference"]["effort"] = 3; }, "reference.effort: is not one of the job's objectives"},
       {[](json& d) { d["reference"]["tracking"] = -1; }, "reference.tracking: must be in"},
       {[](json& d) { d["constraints"]["max_saturation_share"] = 2; }, "constraints.max_saturation_share"},

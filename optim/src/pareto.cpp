@@ -7,7 +7,9 @@
 #include <pagmo/utils/multi_objective.hpp>
 
 #include "smctune/files.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/search.hpp"
 
 namespace smctune {
 
@@ -15,27 +17,26 @@ using nlohmann::json;
 
 namespace {
 
-constexpr Criterion kCriteria[] = {Criterion::tracking, Criterion::chattering, Criterion::effort};
 constexpr double kDefaultReference[] = {5.0, 2000.0, 1e4};  // mm, N m/s, N^2 m^2
-
-Criterion criterion_from_string(const std::string& s, const std::string& source, const std::string& field) {
-  for (Criterion c : kCriteria)
-    if (s == to_string(c)) return c;
-  fail(source, field, "unknown objective (valid: tracking, chattering, effort)", "\"" + s + "\"");
-}
 
 }  // namespace
 
-const char* to_string(Criterion c) {
-  switch (c) {
-    case Criterion::tracking: return "tracking";
-    case Criterion::chattering: return "chattering";
-    case Criterion::effort: return "effort";
-  }
-  return "?";
+void ParetoConstraints::validate(const Where& at) const {
+  (at / "max_saturation_share").check_range(max_saturation_share, 0, 1);
 }
 
-const char* to_string(MoAlgorithm a) { return a == MoAlgorithm::moead ? "moead" : "nsga2"; }
+void ParetoSearchOptions::validate(const Where& at) const {
+  if (population < 8 || population > 10000) (at / "population").fail("must be in [8, 10000]", std::to_string(population));
+  if (algorithm == MoAlgorithm::nsga2 && population % 4 != 0)
+    (at / "population").fail("must be a multiple of 4 for nsga2", std::to_string(population));
+  if (generations < 1 || generations > 100000) (at / "generations").fail("must be in [1, 100000]", std::to_string(generations));
+}
+
+void EpsilonCheck::validate(const Where& at) const {
+  if (levels < 0 || levels > 20) (at / "levels").fail("must be in [0, 20]", std::to_string(levels));
+  if (max_evaluations < 1 || max_evaluations > kMaxEvaluations)
+    (at / "max_evaluations").fail("must be in [1, " + std::to_string(kMaxEvaluations) + "]", std::to_string(max_evaluations));
+}
 
 ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   const JsonReader r(doc, source);
@@ -84,7 +85,7 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string f = "objectives[" + std::to_string(i) + "]";
       if (!a[i].is_string()) fail(source, f, "must be an objective name", a[i].dump());
-      const Criterion c = criterion_from_string(a[i].get<std::string>(), source, f);
+      const Criterion c = enum_from_string<Criterion>(a[i].get<std::string>(), Where(source, f));
       if (std::find(j.objectives.begin(), j.objectives.end(), c) != j.objectives.end())
         fail(source, f, "is listed twice", a[i].dump());
       j.objectives.push_back(c);
@@ -103,32 +104,9 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
                      [&](Criterion c) { return item.key() == to_string(c); }) == j.objectives.end())
       fail(source, ref.field(item.key()), "is not one of the job's objectives", item.value().dump());
 
-  if (r.has("constraints")) {
-    const JsonReader c = r.object("constraints");
-    c.allow_keys({"no_failure", "max_saturation_share"});
-    j.constraints.no_failure = c.get_bool("no_failure", j.constraints.no_failure);
-    j.constraints.max_saturation_share = c.get_number("max_saturation_share", j.constraints.max_saturation_share);
-    check_range(source, c.field("max_saturation_share"), j.constraints.max_saturation_share, 0, 1);
-  }
-  if (r.has("search")) {
-    const JsonReader s = r.object("search");
-    s.allow_keys({"algorithm", "population", "generations", "seed"});
-    const std::string a = s.get_string("algorithm", to_string(j.search.algorithm));
-    if (a == "nsga2") j.search.algorithm = MoAlgorithm::nsga2;
-    else if (a == "moead") j.search.algorithm = MoAlgorithm::moead;
-    else fail(source, s.field("algorithm"), "must be \"nsga2\" or \"moead\"", "\"" + a + "\"");
-    j.search.population = static_cast<int>(s.get_integer_in("population", j.search.population, 8, 10000));
-    if (j.search.algorithm == MoAlgorithm::nsga2 && j.search.population % 4 != 0)
-      fail(source, s.field("population"), "must be a multiple of 4 for nsga2", std::to_string(j.search.population));
-    j.search.generations = static_cast<int>(s.get_integer_in("generations", j.search.generations, 1, 100000));
-    j.search.seed = s.get_seed("seed", j.search.seed);
-  }
-  if (r.has("epsilon_check")) {
-    const JsonReader e = r.object("epsilon_check");
-    e.allow_keys({"levels", "max_evaluations"});
-    j.epsilon.levels = static_cast<int>(e.get_integer_in("levels", j.epsilon.levels, 0, 20));
-    j.epsilon.max_evaluations = static_cast<long>(e.get_integer_in("max_evaluations", j.epsilon.max_evaluations, 1, 100000000));
-  }
+  if (r.has("constraints")) j.constraints = read_config(r.node().at("constraints"), r.where("constraints"), j.constraints);
+  if (r.has("search")) j.search = read_config(r.node().at("search"), r.where("search"), j.search);
+  if (r.has("epsilon_check")) j.epsilon = read_config(r.node().at("epsilon_check"), r.where("epsilon_check"), j.epsilon);
   j.threads = static_cast<int>(r.get_integer_in("threads", j.threads, 0, 1024));
   j.checkpoint_every = static_cast<long>(r.get_integer_in("checkpoint_every", j.checkpoint_every, 1, 100000));
   j.out_dir = r.get_string("out_dir", j.out_dir);
@@ -158,11 +136,9 @@ json to_json(const ParetoJob& j) {
           {"cost", cost},
           {"objectives", objectives},
           {"reference", reference},
-          {"constraints", {{"no_failure", j.constraints.no_failure},
-                           {"max_saturation_share", j.constraints.max_saturation_share}}},
-          {"search", {{"algorithm", to_string(j.search.algorithm)}, {"population", j.search.population},
-                      {"generations", j.search.generations}, {"seed", j.search.seed}}},
-          {"epsilon_check", {{"levels", j.epsilon.levels}, {"max_evaluations", j.epsilon.max_evaluations}}},
+          {"constraints", to_json_fields(j.constraints)},
+          {"search", to_json_fields(j.search)},
+          {"epsilon_check", to_json_fields(j.epsilon)},
           {"threads", j.threads},
           {"checkpoint_every", j.checkpoint_every}};
 }

@@ -15,30 +15,56 @@
 
 #include "smctune/cost.hpp"
 #include "smctune/gains_space.hpp"
+#include "smctune/names.hpp"
 
 namespace smctune {
+
+class Where;
 
 /// What a front trades off, each a mean over the job's scenarios:
 /// tracking   = tool_rms [mm],
 /// chattering = torque_variation_total [N m/s],
 /// effort     = effort_total / duration [N^2 m^2].
 enum class Criterion { tracking, chattering, effort };
-const char* to_string(Criterion c);
+inline constexpr EnumName<Criterion> kCriteria[] = {
+    {Criterion::tracking, "tracking"}, {Criterion::chattering, "chattering"}, {Criterion::effort, "effort"}};
+constexpr const auto& enum_names(Criterion) { return kCriteria; }
+inline const char* to_string(Criterion c) { return enum_name(c); }
 
 /// A candidate is feasible iff every scenario satisfies these.
 struct ParetoConstraints {
   bool no_failure = true;             ///< every run completes (docs/SIMULATION.md, "Failed runs")
   double max_saturation_share = 1.0;  ///< saturation_time_any / duration of every run, in [0, 1]
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a Pareto job's "constraints" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("no_failure", s.no_failure);
+    a("max_saturation_share", s.max_saturation_share);
+  }
+  void validate(const Where& at) const;
 };
 
 enum class MoAlgorithm { nsga2, moead };
-const char* to_string(MoAlgorithm a);
+inline constexpr EnumName<MoAlgorithm> kMoAlgorithms[] = {{MoAlgorithm::nsga2, "nsga2"}, {MoAlgorithm::moead, "moead"}};
+constexpr const auto& enum_names(MoAlgorithm) { return kMoAlgorithms; }
+inline const char* to_string(MoAlgorithm a) { return enum_name(a); }
 
 struct ParetoSearchOptions {
   MoAlgorithm algorithm = MoAlgorithm::nsga2;
   int population = 40;   ///< nsga2: a multiple of 4 in [8, 10000]; moead: [8, 10000]
   int generations = 50;  ///< in [1, 100000]
   std::uint64_t seed = 1;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a Pareto job's "search" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("algorithm", s.algorithm);
+    a("population", s.population);
+    a("generations", s.generations);
+    a("seed", s.seed);
+  }
+  void validate(const Where& at) const;
 };
 
 /// Epsilon-constraint check of a front with NLopt's COBYLA: minimise tracking subject to
@@ -47,6 +73,14 @@ struct ParetoSearchOptions {
 struct EpsilonCheck {
   int levels = 0;              ///< 0: no check; else in [1, 20]
   long max_evaluations = 150;  ///< per level, in [1, 1e8]
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a Pareto job's "epsilon_check" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("levels", s.levels);
+    a("max_evaluations", s.max_evaluations);
+  }
+  void validate(const Where& at) const;
 };
 
 struct ParetoJob {
