@@ -200,13 +200,13 @@ TEST(Cvar, JobFilesTakeItWithAnAlphaInZeroToOne) {
     c.update(extra);
     return c;
   };
-  const CostSpec c = cost_spec_from_json(cost({{"aggregation", "cvar"}, {"cvar_alpha", 0.2}}), "job.json", "cost");
+  const CostSpec c = cost_spec_from_json(cost({{"aggregation", "cvar"}, {"cvar_alpha", 0.2}}), Where("job.json", "cost"));
   EXPECT_EQ(c.aggregation, Aggregation::cvar);
   EXPECT_EQ(c.weights.cvar_alpha, 0.2);
   EXPECT_EQ(to_json(c).at("cvar_alpha"), 0.2);
   const auto error = [&](const json& extra) {
     try {
-      cost_spec_from_json(cost(extra), "job.json", "cost");
+      cost_spec_from_json(cost(extra), Where("job.json", "cost"));
     } catch (const InputError& e) {
       return std::string(e.what());
     }

@@ -149,7 +149,7 @@ TEST(Cost, ScenarioPlantOverridesTakeAnyShippedParameterSetByName) {
   // files: the UR10 controller's circle run on a UR10e plant (same reach, other masses)
   const CostSpec spec = cost_spec_from_json(json::parse(R"({"scenarios": [
       {"experiment": "circle-uniform-ur10", "duration": 0.5, "steady_after": 0.25,
-       "plant": {"params": "ur10e"}}]})"), "job.json", "cost");
+       "plant": {"params": "ur10e"}}]})"), Where("job.json", "cost"));
   ASSERT_EQ(spec.scenarios.size(), 1u);
   ASSERT_TRUE(spec.scenarios[0].plant.has_value());
   EXPECT_EQ(spec.scenarios[0].plant->params, "ur10e");
@@ -162,7 +162,7 @@ TEST(Cost, ScenarioPlantOverridesTakeAnyShippedParameterSetByName) {
   // the job file is read (files are resolved where they are parsed)
   try {
     cost_spec_from_json(json::parse(R"({"scenarios": [{"experiment": "circle-uniform-ur10",
-        "duration": 0.5, "steady_after": 0.25, "plant": {"params": "ur11"}}]})"), "job.json", "cost");
+        "duration": 0.5, "steady_after": 0.25, "plant": {"params": "ur11"}}]})"), Where("job.json", "cost"));
     FAIL() << "accepted an unknown parameter set";
   } catch (const InputError& e) {
     const std::string m = e.what();

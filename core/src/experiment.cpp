@@ -38,9 +38,9 @@ RobotParams ModelSpec::resolve(const std::string& source, const std::string& fie
   return p;
 }
 
-ModelSpec model_spec_from_json(const json& node, const std::string& source, const std::string& prefix,
-                               ModelSpec base) {
-  const JsonReader r(node, source, prefix);
+ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base) {
+  const std::string& source = at.file();
+  const JsonReader r(node, at);
   r.allow_keys({"params", "mass_scale", "payload", "armature", "friction", "engine", "integrator",
                 "timestep"});
   if (r.has("params") && r.node().at("params").is_object()) {
@@ -61,7 +61,7 @@ ModelSpec model_spec_from_json(const json& node, const std::string& source, cons
     base.payload = Payload{pl.get_number("mass"), pl.get_vec<3>("com")};
   }
   if (r.has("armature")) base.armature = r.get_joint_values("armature", Vec6::Zero());
-  if (r.has("friction")) base.friction = joint_friction_from_json(r.object("friction"));
+  if (r.has("friction")) base.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
   if (r.has("engine")) {
     const std::string engine = r.get_string("engine");
     if (engine == "smctune") base.engine = PlantEngine::smctune;
@@ -88,7 +88,7 @@ json to_json(const ModelSpec& m) {
   json j = {{"params", m.set ? to_json(*m.set) : json(m.params)}, {"mass_scale", m.mass_scale}};
   if (m.payload) j["payload"] = {{"mass", m.payload->mass}, {"com", vec_json(m.payload->com)}};
   if (m.armature) j["armature"] = vec_json(*m.armature);
-  if (m.friction) j["friction"] = to_json(*m.friction);
+  if (m.friction) j["friction"] = to_json_fields(*m.friction);
   if (m.engine == PlantEngine::mujoco) {
     j["engine"] = to_string(m.engine);
     j["integrator"] = to_string(m.mujoco.integrator);
@@ -109,14 +109,14 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   e.description = r.get_string("description", "");
   if (r.has("reference"))
     e.reference = read_config(r.node().at("reference"), r.where("reference"), e.reference);
-  if (r.has("plant")) e.plant = model_spec_from_json(r.node().at("plant"), source, "plant", e.plant);
+  if (r.has("plant")) e.plant = model_spec_from_json(r.node().at("plant"), r.where("plant"), e.plant);
   if (r.has("controller_model")) {
     const json& cm = r.node().at("controller_model");
     for (const char* key : {"engine", "integrator", "timestep"})
       if (cm.is_object() && cm.contains(key))
         fail(source, std::string("controller_model.") + key,
              "only the plant has an engine (the controller's model is ours)", cm.at(key).dump());
-    e.controller_model = model_spec_from_json(cm, source, "controller_model", e.controller_model);
+    e.controller_model = model_spec_from_json(cm, r.where("controller_model"), e.controller_model);
   }
   if (r.has("disturbance"))
     e.disturbance = read_config(r.node().at("disturbance"), r.where("disturbance"), e.disturbance);
@@ -127,13 +127,13 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   if (r.has("metrics"))
     e.sim.metrics = read_config(r.node().at("metrics"), r.where("metrics"), e.sim.metrics);
   check_steady_window(e, source, "metrics.steady_after");
-  check_plant_engine(e, source, "plant");
+  check_plant_engine(e, r.where("plant"));
   return e;
 }
 
-void check_plant_engine(const Experiment& e, const std::string& source, const std::string& prefix) {
+void check_plant_engine(const Experiment& e, const Where& plant) {
   if (e.plant.engine == PlantEngine::mujoco)
-    validate_mujoco_options(e.plant.mujoco, e.reference.dt, source, prefix);
+    validate_mujoco_options(e.plant.mujoco, e.reference.dt, plant);
 }
 
 void check_steady_window(const Experiment& e, const std::string& source, const std::string& field) {

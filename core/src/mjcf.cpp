@@ -62,9 +62,9 @@ MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const st
        "\"" + text + "\"");
 }
 
-void validate_mujoco_options(const MujocoOptions& o, double period, const std::string& source,
-                             const std::string& prefix) {
-  const std::string field = prefix + ".timestep";
+void validate_mujoco_options(const MujocoOptions& o, double period, const Where& at) {
+  const std::string& source = at.file();
+  const std::string field = (at / "timestep").path();
   check_range(source, field, o.timestep, 0, 1, true);
   const double steps = std::round(period / o.timestep);
   if (!(steps >= 1) || std::abs(steps * o.timestep - period) > 1e-9 * period)

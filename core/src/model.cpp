@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 
 namespace smctune {
@@ -67,16 +68,15 @@ void RobotParams::validate(const std::string& source) const {
     check_range(source, "payload.com[" + std::to_string(k) + "]", payload.com[k], -kMaxLength, kMaxLength);
   for (int k = 0; k < 3; ++k)
     check_range(source, "gravity[" + std::to_string(k) + "]", gravity[k], -kMaxGravity, kMaxGravity);
-  friction.validate(source, "friction");
+  friction.validate(Where(source, "friction"));
 }
 
-void JointFriction::validate(const std::string& source, const std::string& prefix) const {
-  for (int i = 0; i < kDof; ++i) {
-    const std::string j = "[" + std::to_string(i) + "]";
-    check_range(source, prefix + ".viscous" + j, viscous[i], 0, kMaxViscous);
-    check_range(source, prefix + ".coulomb" + j, coulomb[i], 0, kMaxTorque);
+void JointFriction::validate(const Where& at) const {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i) {
+    (at / "viscous")[i].check_range(viscous[static_cast<Eigen::Index>(i)], 0, kMaxViscous);
+    (at / "coulomb")[i].check_range(coulomb[static_cast<Eigen::Index>(i)], 0, kMaxTorque);
   }
-  check_range(source, prefix + ".coulomb_velocity", coulomb_velocity, 0, kMaxJointSpeed, true);
+  (at / "coulomb_velocity").check_range(coulomb_velocity, 0, kMaxJointSpeed, true);
 }
 
 Vec6 JointFriction::torque(const Vec6& dq) const {
@@ -84,22 +84,6 @@ Vec6 JointFriction::torque(const Vec6& dq) const {
   for (int i = 0; i < kDof; ++i)
     f[i] = viscous[i] * dq[i] + coulomb[i] * std::tanh(dq[i] / coulomb_velocity);
   return f;
-}
-
-JointFriction joint_friction_from_json(const JsonReader& r) {
-  r.allow_keys({"viscous", "coulomb", "coulomb_velocity"});
-  JointFriction f;
-  f.viscous = r.get_joint_values("viscous", f.viscous);
-  f.coulomb = r.get_joint_values("coulomb", f.coulomb);
-  f.coulomb_velocity = r.get_number("coulomb_velocity", f.coulomb_velocity);
-  f.validate(r.source(), r.field("").substr(0, r.field("").size() - 1));
-  return f;
-}
-
-json to_json(const JointFriction& f) {
-  return {{"viscous", vec_json(f.viscous)},
-          {"coulomb", vec_json(f.coulomb)},
-          {"coulomb_velocity", f.coulomb_velocity}};
 }
 
 RobotParams robot_params_from_json(const json& doc, const std::string& source) {
@@ -146,7 +130,7 @@ RobotParams robot_params_from_json(const json& doc, const std::string& source) {
     p.payload.com = pl.get_vec<3>("com");
   }
   if (r.has("gravity")) p.gravity = r.get_vec<3>("gravity");
-  if (r.has("friction")) p.friction = joint_friction_from_json(r.object("friction"));
+  if (r.has("friction")) p.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
   p.validate(source);
   return p;
 }
@@ -178,7 +162,7 @@ json to_json(const RobotParams& p) {
           {"gravity", vec_json(p.gravity)}};
   // written only when set, so the parameter sets of every earlier output stay as they were
   if (p.friction.any() || p.friction.coulomb_velocity != JointFriction{}.coulomb_velocity)
-    j["friction"] = to_json(p.friction);
+    j["friction"] = to_json_fields(p.friction);
   return j;
 }
 

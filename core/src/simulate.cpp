@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
@@ -31,7 +32,7 @@ PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source, 
 
 void PreparedExperiment::prepare_plant_engine(const std::string& source) {
   if (experiment.plant.engine == PlantEngine::mujoco) {
-    check_plant_engine(experiment, source, "plant");
+    check_plant_engine(experiment, Where(source, "plant"));
     mujoco = std::make_shared<const MujocoModel>(plant.params(), experiment.plant.mujoco, source,
                                                  "plant");
   }

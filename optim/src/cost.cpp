@@ -46,8 +46,9 @@ std::string ScenarioSpec::label() const {
   return s;
 }
 
-ScenarioSpec scenario_spec_from_json(const json& node, const std::string& source, const std::string& prefix) {
-  const JsonReader r(node, source, prefix);
+ScenarioSpec scenario_spec_from_json(const json& node, const Where& at) {
+  const std::string& source = at.file();
+  const JsonReader r(node, at);
   r.allow_keys({"experiment", "disturbance_seed", "noise_seed", "disturbance", "duration",
                 "steady_after", "plant"});
   ScenarioSpec s;
@@ -77,7 +78,7 @@ ScenarioSpec scenario_spec_from_json(const json& node, const std::string& source
     s.steady_after = r.get_number("steady_after");
     check_range(source, r.field("steady_after"), *s.steady_after, 0, kMaxDuration);
   }
-  if (r.has("plant")) s.plant = model_spec_from_json(r.node().at("plant"), source, r.field("plant"));
+  if (r.has("plant")) s.plant = model_spec_from_json(r.node().at("plant"), r.where("plant"));
   return s;
 }
 
@@ -110,10 +111,10 @@ std::vector<ScenarioSpec> scenario_list_from_json(const JsonReader& r, const cha
       const JsonReader entry(a[i], r.source(), field);
       entry.allow_keys({"sample"});
       const auto spec = std::make_shared<const SampleSpec>(
-          sample_spec_from_json(a[i].at("sample"), r.source(), entry.field("sample")));
+          sample_spec_from_json(a[i].at("sample"), entry.where("sample")));
       for (ScenarioSpec& s : expand_sample(spec)) out.push_back(std::move(s));
     } else {
-      out.push_back(scenario_spec_from_json(a[i], r.source(), field));
+      out.push_back(scenario_spec_from_json(a[i], Where(r.source(), field)));
     }
   }
   if (required && out.empty()) fail(r.source(), r.field(key), "must list at least one scenario", "[]");
@@ -134,8 +135,9 @@ json scenario_list_json(const std::vector<ScenarioSpec>& scenarios) {
   return list;
 }
 
-CostSpec cost_spec_from_json(const json& node, const std::string& source, const std::string& prefix) {
-  const JsonReader r(node, source, prefix);
+CostSpec cost_spec_from_json(const json& node, const Where& at) {
+  const std::string& source = at.file();
+  const JsonReader r(node, at);
   r.allow_keys({"scenarios", "held_out", "weights", "aggregation", "cvar_alpha"});
   CostSpec c;
   c.scenarios = scenario_list_from_json(r, "scenarios", true);
@@ -237,7 +239,7 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
                                        (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment"));
     if (s.plant) e.plant = *s.plant;
     if (s.initial_error) e.initial_error = *s.initial_error;
-    check_plant_engine(e, source, "scenario " + std::to_string(i) + " (" + s.label() + "): plant");
+    check_plant_engine(e, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): plant"));
     // scenarios that differ only in the plant (sampled sets) share one reference: built once, copied
     const std::string key = to_json_fields(e.reference).dump() + to_json(e.controller_model).dump();
     const auto same = reference_of.find(key);

@@ -89,13 +89,13 @@ Eigen::VectorXd GainsSpace::extract(const Gains& gains) const {
 }
 
 GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::string>& per_joint) {
-  return gains_space_from_json(json{{"per_joint", per_joint}}, paper_gains(law), "default space", "space");
+  return gains_space_from_json(json{{"per_joint", per_joint}}, paper_gains(law), Where("default space", "space"));
 }
 
-GainsSpace gains_space_from_json(const json& node, const Gains& base, const std::string& source,
-                                 const std::string& prefix) {
+GainsSpace gains_space_from_json(const json& node, const Gains& base, const Where& at) {
+  const std::string& source = at.file();
   const LawDescriptor& law = base.law();
-  const JsonReader r(node, source, prefix);
+  const JsonReader r(node, at);
   r.allow_keys({"per_joint", "tune", "bounds"});
   const std::vector<Parameter> defaults = default_parameters(law);
   auto known = [&](const std::string& name, const std::string& field) -> const GainSpec& {

@@ -68,13 +68,13 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   for (const LawDescriptor* k : kinds) {
     const char* key = k->name;
     const json space = spaces.has(key) ? spaces.node().at(key) : json::object();
-    j.spaces.push_back(gains_space_from_json(space, paper_gains(*k), source, spaces.field(key)));
+    j.spaces.push_back(gains_space_from_json(space, paper_gains(*k), spaces.where(key)));
   }
 
   // the scenarios of an optimise job; weights and aggregation mean nothing here
   const JsonReader cost = r.object("cost");
   cost.allow_keys({"scenarios", "held_out"});
-  const CostSpec spec = cost_spec_from_json(cost.node(), source, "cost");
+  const CostSpec spec = cost_spec_from_json(cost.node(), cost.where());
   j.scenarios = spec.scenarios;
   j.held_out = spec.held_out;
 

@@ -23,7 +23,7 @@ RobustnessSet robustness_set_from_json(const json& doc, const std::string& sourc
   // scenarios and weights as a job's cost reads them (one parser, the same messages)
   json cost = {{"scenarios", r.has("scenarios") ? r.node().at("scenarios") : json()}};
   if (r.has("weights")) cost["weights"] = r.node().at("weights");
-  const CostSpec c = cost_spec_from_json(cost, source, "");
+  const CostSpec c = cost_spec_from_json(cost, Where(source));
   s.scenarios = c.scenarios;
   s.weights = c.weights;
   if (r.has("bootstrap")) {

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/model.hpp"
 
@@ -135,8 +136,9 @@ double SampleDistribution::draw(std::mt19937_64& rng) const {
   return value;
 }
 
-SampleSpec sample_spec_from_json(const json& node, const std::string& source, const std::string& prefix) {
-  const JsonReader r(node, source, prefix);
+SampleSpec sample_spec_from_json(const json& node, const Where& at) {
+  const std::string& source = at.file();
+  const JsonReader r(node, at);
   r.allow_keys({"count", "seed", "experiment", "duration", "steady_after", "disturbance", "plant", "mass_scale",
                 "payload_mass", "payload_com", "armature", "viscous_friction", "coulomb_friction",
                 "initial_error", "disturbance_seeds", "noise_seeds", "engines"});
@@ -145,7 +147,7 @@ SampleSpec sample_spec_from_json(const json& node, const std::string& source, co
   for (const char* key : {"experiment", "duration", "steady_after", "disturbance", "plant"})
     if (r.has(key)) base[key] = r.node().at(key);
   if (!r.has("experiment")) r.get_string("experiment");  // throws "is required"
-  s.base = scenario_spec_from_json(base, source, prefix);
+  s.base = scenario_spec_from_json(base, at);
   if (!r.has("count")) r.get_integer("count");  // throws "is required"
   s.count = static_cast<std::size_t>(r.get_integer_in("count", 0, 1, static_cast<long long>(kMaxSampleCount)));
   s.seed = r.get_seed("seed", s.seed);
@@ -252,7 +254,7 @@ json sample_draws_json(const std::vector<ScenarioSpec>& scenarios) {
               {"engine", to_string(p.engine)}};
     if (p.payload) j["payload"] = {{"mass", p.payload->mass}, {"com", vec_json(p.payload->com)}};
     if (p.armature) j["armature"] = vec_json(*p.armature);
-    if (p.friction) j["friction"] = to_json(*p.friction);
+    if (p.friction) j["friction"] = to_json_fields(*p.friction);
     if (s.initial_error) j["initial_error"] = vec_json(*s.initial_error);
     if (s.disturbance_seed) j["disturbance_seed"] = *s.disturbance_seed;
     if (s.noise_seed) j["noise_seed"] = *s.noise_seed;

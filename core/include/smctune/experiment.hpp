@@ -14,6 +14,8 @@
 
 namespace smctune {
 
+class Where;
+
 /// A model of the arm derived from a shipped or file parameter set (the plant may differ from the
 /// controller's model: another set, a payload, armature, scaled masses).
 struct ModelSpec {
@@ -35,8 +37,7 @@ struct ModelSpec {
 /// {"viscous", "coulomb", "coulomb_velocity"}, "engine": "smctune" | "mujoco", "integrator": "rk4" |
 /// "euler" | "implicit", "timestep": s}, each optional (defaults from `base`; "integrator" and
 /// "timestep" only with engine "mujoco"); unknown keys are errors.
-ModelSpec model_spec_from_json(const nlohmann::json& node, const std::string& source,
-                               const std::string& prefix, ModelSpec base = {});
+ModelSpec model_spec_from_json(const nlohmann::json& node, const Where& at, ModelSpec base = {});
 /// "params" inline when resolved; "friction" when set, the engine keys when the engine is "mujoco".
 nlohmann::json to_json(const ModelSpec& spec);
 
@@ -108,7 +109,7 @@ Experiment experiment_from_json(const nlohmann::json& doc, const std::string& so
 void check_steady_window(const Experiment& e, const std::string& source, const std::string& field);
 /// A MuJoCo plant's timestep must divide the control period (validate_mujoco_options): an
 /// InputError naming `prefix`.timestep otherwise (experiment files, job scenarios).
-void check_plant_engine(const Experiment& e, const std::string& source, const std::string& prefix);
+void check_plant_engine(const Experiment& e, const Where& plant);
 Experiment load_experiment(const std::string& name_or_path);  ///< shipped name or file
 nlohmann::json to_json(const Experiment& experiment);
 

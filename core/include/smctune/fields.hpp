@@ -44,14 +44,6 @@ E enum_from_string(const std::string& text, const Where& where) {
   where.fail("must be " + enum_choices(E{}), "\"" + text + "\"");
 }
 
-/// A per-joint field: one number (the same for every joint) or an array of 6.
-template <class V>
-struct PerJoint {
-  V& value;
-};
-inline PerJoint<Vec6> per_joint(Vec6& v) { return {v}; }
-inline PerJoint<const Vec6> per_joint(const Vec6& v) { return {v}; }
-
 enum class Presence {
   optional,  ///< config files: a missing key keeps the struct's value
   required,  ///< result files: every key (but std::optional fields) must be there

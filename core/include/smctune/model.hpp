@@ -13,6 +13,9 @@
 
 namespace smctune {
 
+class Where;
+
+
 /// Accepted ranges of parameter-set values (RobotParams::validate; docs/MODEL.md): far beyond any
 /// real arm, and small enough that no kinematics or dynamics output can overflow.
 inline constexpr double kMaxLength = 100.0;       ///< |DH d, a|, |centre of mass| [m]
@@ -46,8 +49,16 @@ struct JointFriction {
   Vec6 coulomb = Vec6::Zero();     ///< Coulomb (dry) friction torque per joint [N m], in [0, 1e6]
   double coulomb_velocity = 0.01;  ///< v0 of tanh(dq / v0) on our engine [rad/s], in (0, 1e3]
   bool any() const { return (viscous.array() != 0).any() || (coulomb.array() != 0).any(); }
-  /// Throws InputError "<source>: <prefix>.viscous[i]: ..." for a value outside the ranges above.
-  void validate(const std::string& source, const std::string& prefix) const;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a "friction" object (numbers: every joint)
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("viscous", per_joint(s.viscous));
+    a("coulomb", per_joint(s.coulomb));
+    a("coulomb_velocity", s.coulomb_velocity);
+  }
+  /// Throws InputError "<file>: <at>.viscous[i]: ..." for a value outside the ranges above.
+  void validate(const Where& at) const;
   /// The friction torque tau_f = viscous .* dq + coulomb .* tanh(dq / v0); the joint feels -tau_f.
   Vec6 torque(const Vec6& dq) const;
 };
@@ -78,8 +89,6 @@ nlohmann::json to_json(const RobotParams& params);  ///< "friction" only when it
 class JsonReader;
 /// {"viscous": number or [6], "coulomb": number or [6], "coulomb_velocity": number}, each optional
 /// (default 0, 0, 0.01); ranges are checked by RobotParams::validate.
-JointFriction joint_friction_from_json(const JsonReader& reader);
-nlohmann::json to_json(const JointFriction& friction);
 
 /// Resolves a parameter-set argument: a shipped name (a file data/robots/<name>.json: "paper",
 /// "ur-official", "ur3", "ur5e", "ur10", "ur10e") or a path to a file.

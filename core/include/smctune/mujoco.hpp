@@ -15,6 +15,8 @@ struct mjData_;
 
 namespace smctune {
 
+class Where;
+
 /// Largest number of MuJoCo steps per control period (control period / timestep) accepted.
 inline constexpr long kMaxMujocoStepsPerPeriod = 100000;
 
@@ -32,8 +34,7 @@ std::string to_mjcf(const RobotParams& params, const MujocoOptions& options = {}
 /// Checks `options` against the control period `period`: timestep in (0, 1] s, dividing the period
 /// to 1e-9 relative, at most kMaxMujocoStepsPerPeriod steps. InputError "<source>: <prefix>.timestep:
 /// ..." otherwise.
-void validate_mujoco_options(const MujocoOptions& options, double period, const std::string& source,
-                             const std::string& prefix);
+void validate_mujoco_options(const MujocoOptions& options, double period, const Where& at);
 /// "euler" | "rk4" | "implicit"; anything else is an InputError naming `field` and the valid ones.
 MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const std::string& source,
                                                const std::string& field);

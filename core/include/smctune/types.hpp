@@ -18,6 +18,15 @@ using Mat6 = Eigen::Matrix<double, kDof, kDof>;
 using Jacobian = Eigen::Matrix<double, 6, kDof>;  ///< rows: linear (3) then angular (3), base frame
 using Pose = Eigen::Isometry3d;
 
+/// A per-joint field of a config struct's field list (fields.hpp): one number (the same for every
+/// joint) or an array of 6.
+template <class V>
+struct PerJoint {
+  V& value;
+};
+inline PerJoint<Vec6> per_joint(Vec6& v) { return {v}; }
+inline PerJoint<const Vec6> per_joint(const Vec6& v) { return {v}; }
+
 /// Portable U[0,1) from the 53 high bits of a 64-bit Mersenne twister (whose output the C++ standard
 /// fixes; std::uniform_real_distribution's is implementation-defined). Every seeded draw uses this.
 inline double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }

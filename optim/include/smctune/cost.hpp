@@ -41,8 +41,7 @@ struct ScenarioSpec {
 };
 /// One entry of a scenario list (not a "sample" block): {"experiment", "disturbance_seed",
 /// "noise_seed", "disturbance", "duration", "steady_after", "plant"}.
-ScenarioSpec scenario_spec_from_json(const nlohmann::json& node, const std::string& source,
-                                     const std::string& prefix);
+ScenarioSpec scenario_spec_from_json(const nlohmann::json& node, const Where& at);
 /// A scenario list: plain entries and {"sample": {...}} blocks, expanded in place. `required`: the
 /// key must be there and give at least one scenario.
 class JsonReader;
@@ -99,8 +98,7 @@ struct CostSpec {
 const char* to_string(Aggregation aggregation);  ///< "mean", "worst", "cvar"
 /// How many of n scenarios the CVaR at alpha averages: ceil(alpha n), at least 1.
 std::size_t cvar_count(double alpha, std::size_t n);
-CostSpec cost_spec_from_json(const nlohmann::json& node, const std::string& source,
-                             const std::string& prefix);
+CostSpec cost_spec_from_json(const nlohmann::json& node, const Where& at);
 nlohmann::json to_json(const CostSpec& spec);
 
 struct ScenarioCost {

@@ -12,6 +12,8 @@
 
 namespace smctune {
 
+class Where;
+
 /// Parameter names are the gains-file keys ("mu1", "K1", "m_over_p", ...); a gain tuned per joint
 /// appears as six parameters "K1[0]" ... "K1[5]".
 class GainsSpace {
@@ -46,8 +48,7 @@ GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::
 
 /// {"per_joint": ["K1", "K2"], "tune": ["mu1", ...] (default: the descriptor's),
 ///  "bounds": {"mu1": {"lower": 0.1, "upper": 50, "scale": "log"}, ...}} (each key optional).
-GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const std::string& source,
-                                 const std::string& prefix);
+GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const Where& at);
 nlohmann::json to_json(const GainsSpace& space);
 
 /// A ratio of odd integers n/d.

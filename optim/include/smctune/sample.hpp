@@ -17,6 +17,8 @@
 
 namespace smctune {
 
+class Where;
+
 inline constexpr std::size_t kMaxSampleCount = 100000;
 
 /// One sampled quantity: a fixed value, uniform on [min, max] (min < max), or normal with mean and
@@ -49,7 +51,7 @@ struct SampleSpec {
 };
 
 /// Parses the object under "sample" (`prefix` names it in messages); InputErrors name the field and value.
-SampleSpec sample_spec_from_json(const nlohmann::json& node, const std::string& source, const std::string& prefix);
+SampleSpec sample_spec_from_json(const nlohmann::json& node, const Where& at);
 nlohmann::json to_json(const SampleSpec& spec);
 
 /// The `count` scenarios of a block, in index order; each points back to `spec`.
