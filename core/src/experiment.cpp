@@ -99,36 +99,34 @@ json to_json(const ModelSpec& m) {
 
 // ---- experiment files -------------------------------------------------------------------------
 
+void read_value(const json& v, const Where& at, ModelSpec& out) { out = model_spec_from_json(v, at, out); }
+json write_value(const ModelSpec& spec) { return to_json(spec); }
+
 Experiment experiment_from_json(const json& doc, const std::string& source) {
-  JsonReader r(doc, source);
-  r.allow_keys({"name", "description", "reference", "plant", "controller_model", "disturbance",
-                "initial_error", "simulation", "metrics"});
+  const Where at(source);
+  if (doc.is_object() && doc.contains("controller_model") && doc.at("controller_model").is_object())
+    for (const char* key : {"engine", "integrator", "timestep"})  // before the plant's own message
+      if (const json& cm = doc.at("controller_model"); cm.contains(key))
+        (at / "controller_model" / key).fail("only the plant has an engine (the controller's model is ours)", cm.at(key).dump());
   Experiment e;
-  e.name = r.get_string("name");
-  check_file_name(e.name, source, "name");
-  e.description = r.get_string("description", "");
-  if (r.has("reference"))
-    e.reference = read_config(r.node().at("reference"), r.where("reference"), e.reference);
-  if (r.has("plant")) e.plant = model_spec_from_json(r.node().at("plant"), r.where("plant"), e.plant);
-  if (r.has("controller_model")) {
-    const json& cm = r.node().at("controller_model");
-    for (const char* key : {"engine", "integrator", "timestep"})
-      if (cm.is_object() && cm.contains(key))
-        fail(source, std::string("controller_model.") + key,
-             "only the plant has an engine (the controller's model is ours)", cm.at(key).dump());
-    e.controller_model = model_spec_from_json(cm, r.where("controller_model"), e.controller_model);
-  }
-  if (r.has("disturbance"))
-    e.disturbance = read_config(r.node().at("disturbance"), r.where("disturbance"), e.disturbance);
-  e.initial_error = r.get_joint_values("initial_error", e.initial_error);
-  for (int i = 0; i < kDof; ++i)
-    check_range(source, "initial_error[" + std::to_string(i) + "]", e.initial_error[i], -kPi, kPi);
-  if (r.has("simulation")) e.sim = read_config(r.node().at("simulation"), r.where("simulation"), e.sim);
-  if (r.has("metrics"))
-    e.sim.metrics = read_config(r.node().at("metrics"), r.where("metrics"), e.sim.metrics);
-  check_steady_window(e, source, "metrics.steady_after");
-  check_plant_engine(e, r.where("plant"));
+  read_fields(doc, at, e);
+  e.validate(at);
   return e;
+}
+
+void Experiment::validate(const Where& at) const {
+  check_file_name(name, at.file(), (at / "name").path());
+  reference.validate(at / "reference");
+  if (controller_model.engine != PlantEngine::smctune)
+    (at / "controller_model" / "engine")
+        .fail("only the plant has an engine (the controller's model is ours)", std::string("\"") + to_string(controller_model.engine) + "\"");
+  disturbance.validate(at / "disturbance");
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
+    (at / "initial_error")[i].check_range(initial_error[static_cast<Eigen::Index>(i)], -kPi, kPi);
+  sim.validate(at / "simulation");
+  sim.metrics.validate(at / "metrics");
+  check_steady_window(*this, at.file(), (at / "metrics" / "steady_after").path());
+  check_plant_engine(*this, at / "plant");
 }
 
 void check_plant_engine(const Experiment& e, const Where& plant) {
@@ -149,17 +147,7 @@ Experiment load_experiment(const std::string& name_or_path) {
   return experiment_from_json(read_json_file(path), path);
 }
 
-json to_json(const Experiment& e) {
-  return {{"name", e.name},
-          {"description", e.description},
-          {"reference", to_json_fields(e.reference)},
-          {"plant", to_json(e.plant)},
-          {"controller_model", to_json(e.controller_model)},
-          {"disturbance", to_json_fields(e.disturbance)},
-          {"initial_error", vec_json(e.initial_error)},
-          {"simulation", to_json_fields(e.sim)},
-          {"metrics", to_json_fields(e.sim.metrics)}};
-}
+json to_json(const Experiment& e) { return to_json_fields(e); }
 
 void DisturbanceSpec::validate(const Where& at) const { (at / "amplitude").check_range(amplitude, 0, kMaxDisturbance); }
 

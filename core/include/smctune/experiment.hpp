@@ -40,6 +40,9 @@ struct ModelSpec {
 ModelSpec model_spec_from_json(const nlohmann::json& node, const Where& at, ModelSpec base = {});
 /// "params" inline when resolved; "friction" when set, the engine keys when the engine is "mujoco".
 nlohmann::json to_json(const ModelSpec& spec);
+/// A ModelSpec as a field (fields.hpp): model_spec_from_json over `out`, and to_json.
+void read_value(const nlohmann::json& v, const Where& at, ModelSpec& out);
+nlohmann::json write_value(const ModelSpec& spec);
 
 enum class DisturbanceDistribution { uniform, normal };
 inline constexpr EnumName<DisturbanceDistribution> kDisturbanceDistributions[] = {
@@ -101,8 +104,26 @@ struct Experiment {
   /// e(0) = q_d(0) - q(0): the plant starts at q_d(0) - initial_error, at rest [rad], each in [-pi, pi].
   Vec6 initial_error = (Vec6() << 0.05, -0.05, 0.05, -0.05, 0.05, -0.05).finished();
   SimOptions sim;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: an experiment file (docs/SIMULATION.md)
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("name", s.name);
+    a("description", s.description);
+    a("reference", s.reference);
+    a("plant", s.plant);
+    a("controller_model", s.controller_model);
+    a("disturbance", s.disturbance);
+    a("initial_error", per_joint(s.initial_error));
+    a("simulation", s.sim);
+    a("metrics", s.sim.metrics);
+  }
+  /// Every constraint of the file, its parts' included; `at` is the document.
+  void validate(const Where& at) const;
 };
 
+/// Reads an experiment file's document (Experiment::fields, keys optional but "name", defaults
+/// from Experiment{}) and validates it.
 Experiment experiment_from_json(const nlohmann::json& doc, const std::string& source);
 /// A file's run must outlast metrics.steady_after, or the steady-state metrics would silently be
 /// whole-run values: an InputError naming `field` otherwise (experiment files, job scenarios).
