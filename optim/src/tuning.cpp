@@ -46,23 +46,22 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   const json& stages = r.array("pipeline");
   if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
   for (std::size_t i = 0; i < stages.size(); ++i) {
-    const std::string field = "pipeline[" + std::to_string(i) + "]";
-    j.pipeline.push_back(read_config(stages[i], Where(source, field), StageOptions{}));
+    const Where at = r.where("pipeline")[i];
+    j.pipeline.push_back(read_config(stages[i], at, StageOptions{}));
     if (j.pipeline.back().algorithm == Algorithm::ceres && j.cost.aggregation != Aggregation::mean)
-      fail(source, field + ".algorithm",
-           "ceres minimises a sum of squares (the mean cost); use an NLopt stage with "
-           "\"aggregation\": \"" + std::string(to_string(j.cost.aggregation)) + "\"",
-           "\"ceres\"");
+      (at / "algorithm")
+          .fail("ceres minimises a sum of squares (the mean cost); use an NLopt stage with \"aggregation\": \"" +
+                    std::string(to_string(j.cost.aggregation)) + "\"",
+                "\"ceres\"");
   }
   if (r.has("seeds")) {
     const json& a = r.array("seeds");
     if (a.empty() || a.size() > kMaxSeeds)
       fail(source, "seeds", "must list 1 to " + std::to_string(kMaxSeeds) + " seeds", a.dump());
     for (std::size_t i = 0; i < a.size(); ++i) {
-      const json wrapped = {{"seeds[" + std::to_string(i) + "]", a[i]}};  // a seed's own checks and message
-      const std::uint64_t seed = JsonReader(wrapped, source).get_seed(("seeds[" + std::to_string(i) + "]").c_str(), 0);
-      if (std::find(j.seeds.begin(), j.seeds.end(), seed) != j.seeds.end())
-        fail(source, "seeds[" + std::to_string(i) + "]", "is listed twice", std::to_string(seed));
+      const Where at = r.where("seeds")[i];
+      const std::uint64_t seed = read_unsigned(a[i], at);
+      if (std::find(j.seeds.begin(), j.seeds.end(), seed) != j.seeds.end()) at.fail("is listed twice", std::to_string(seed));
       j.seeds.push_back(seed);
     }
   }
