@@ -56,9 +56,9 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
   }
   base.mass_scale = r.get_number("mass_scale", base.mass_scale);
   if (r.has("payload")) {
-    const JsonReader pl = r.object("payload");
-    pl.allow_keys({"mass", "com"});
-    base.payload = Payload{pl.get_number("mass"), pl.get_vec<3>("com")};
+    Payload payload;
+    read_fields(r.node().at("payload"), r.where("payload"), payload);
+    base.payload = payload;
   }
   if (r.has("armature")) base.armature = r.get_joint_values("armature", Vec6::Zero());
   if (r.has("friction")) base.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
@@ -86,7 +86,7 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
 
 json to_json(const ModelSpec& m) {
   json j = {{"params", m.set ? to_json(*m.set) : json(m.params)}, {"mass_scale", m.mass_scale}};
-  if (m.payload) j["payload"] = {{"mass", m.payload->mass}, {"com", vec_json(m.payload->com)}};
+  if (m.payload) j["payload"] = to_json_fields(*m.payload);
   if (m.armature) j["armature"] = vec_json(*m.armature);
   if (m.friction) j["friction"] = to_json_fields(*m.friction);
   if (m.engine == PlantEngine::mujoco) {

@@ -63,12 +63,15 @@ void RobotParams::validate(const std::string& source) const {
            "must be below limits.position_max (" + std::to_string(position_max[i]) + ")",
            position_min[i]);
   check_vec("armature", armature, 0, kMaxInertia, false);
-  check_range(source, "payload.mass", payload.mass, 0, kMaxMass);
-  for (int k = 0; k < 3; ++k)
-    check_range(source, "payload.com[" + std::to_string(k) + "]", payload.com[k], -kMaxLength, kMaxLength);
+  payload.validate(Where(source, "payload"));
   for (int k = 0; k < 3; ++k)
     check_range(source, "gravity[" + std::to_string(k) + "]", gravity[k], -kMaxGravity, kMaxGravity);
   friction.validate(Where(source, "friction"));
+}
+
+void Payload::validate(const Where& at) const {
+  (at / "mass").check_range(mass, 0, kMaxMass);
+  for (std::size_t k = 0; k < 3; ++k) (at / "com")[k].check_range(com[static_cast<Eigen::Index>(k)], -kMaxLength, kMaxLength);
 }
 
 void JointFriction::validate(const Where& at) const {
@@ -123,12 +126,7 @@ RobotParams robot_params_from_json(const json& doc, const std::string& source) {
     p.position_max = lim.get_vec<kDof>("position_max");
   }
   if (r.has("armature")) p.armature = r.get_vec<kDof>("armature");
-  if (r.has("payload")) {
-    JsonReader pl = r.object("payload");
-    pl.allow_keys({"mass", "com"});
-    p.payload.mass = pl.get_number("mass");
-    p.payload.com = pl.get_vec<3>("com");
-  }
+  if (r.has("payload")) read_fields(r.node().at("payload"), r.where("payload"), p.payload);
   if (r.has("gravity")) p.gravity = r.get_vec<3>("gravity");
   if (r.has("friction")) p.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
   p.validate(source);
@@ -158,7 +156,7 @@ json to_json(const RobotParams& p) {
             {"position_min", vec_json(p.position_min)},
             {"position_max", vec_json(p.position_max)}}},
           {"armature", vec_json(p.armature)},
-          {"payload", {{"mass", p.payload.mass}, {"com", vec_json(p.payload.com)}}},
+          {"payload", to_json_fields(p.payload)},
           {"gravity", vec_json(p.gravity)}};
   // written only when set, so the parameter sets of every earlier output stay as they were
   if (p.friction.any() || p.friction.coulomb_velocity != JointFriction{}.coulomb_velocity)

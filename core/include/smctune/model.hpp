@@ -36,8 +36,16 @@ struct LinkParams {
 
 /// A point-mass tool payload fixed to the flange (frame 6).
 struct Payload {
-  double mass = 0;          ///< [kg], >= 0
-  Vec3 com = Vec3::Zero();  ///< in frame 6 [m]
+  double mass = 0;          ///< [kg], in [0, kMaxMass]
+  Vec3 com = Vec3::Zero();  ///< in frame 6 [m], each in [-kMaxLength, kMaxLength]
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a "payload" object, both keys required
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("mass", s.mass);
+    a.required("com", s.com);
+  }
+  void validate(const Where& at) const;
 };
 
 /// Joint friction (docs/MODEL.md), opposing the joint's motion, default none. The plant applies it
