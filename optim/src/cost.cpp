@@ -143,11 +143,7 @@ CostSpec cost_spec_from_json(const json& node, const Where& at) {
   c.scenarios = scenario_list_from_json(r, "scenarios", true);
   c.held_out = scenario_list_from_json(r, "held_out", false);
   if (r.has("weights")) c.weights = read_config(r.node().at("weights"), r.where("weights"), c.weights);
-  const std::string agg = r.get_string("aggregation", "mean");
-  if (agg == "mean") c.aggregation = Aggregation::mean;
-  else if (agg == "worst") c.aggregation = Aggregation::worst;
-  else if (agg == "cvar") c.aggregation = Aggregation::cvar;
-  else fail(source, r.field("aggregation"), "must be \"mean\", \"worst\" or \"cvar\"", "\"" + agg + "\"");
+  if (r.has("aggregation")) read_value(r.node().at("aggregation"), r.where("aggregation"), c.aggregation);
   if (r.has("cvar_alpha")) {
     if (c.aggregation != Aggregation::cvar)
       fail(source, r.field("cvar_alpha"), "applies to \"aggregation\": \"cvar\" only", r.node().at("cvar_alpha").dump());
@@ -173,15 +169,6 @@ json to_json(const CostSpec& c) {
           {"aggregation", to_string(c.aggregation)}};
   if (c.aggregation == Aggregation::cvar) out["cvar_alpha"] = c.weights.cvar_alpha;
   return out;
-}
-
-const char* to_string(Aggregation a) {
-  switch (a) {
-    case Aggregation::mean: return "mean";
-    case Aggregation::worst: return "worst";
-    case Aggregation::cvar: return "cvar";
-  }
-  return "?";
 }
 
 std::size_t cvar_count(double alpha, std::size_t n) {

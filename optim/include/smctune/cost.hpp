@@ -10,6 +10,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/names.hpp"
 #include "smctune/simulate.hpp"
 
 namespace smctune {
@@ -52,6 +53,9 @@ nlohmann::json scenario_list_json(const std::vector<ScenarioSpec>& scenarios);
 /// How the scenario costs of one candidate make its cost: their mean, the worst, or the CVaR (the
 /// mean of the worst ceil(cvar_alpha N) scenarios; ties ranked by scenario index).
 enum class Aggregation { mean, worst, cvar };
+inline constexpr EnumName<Aggregation> kAggregations[] = {
+    {Aggregation::mean, "mean"}, {Aggregation::worst, "worst"}, {Aggregation::cvar, "cvar"}};
+constexpr const auto& enum_names(Aggregation) { return kAggregations; }
 
 /// Weights and normalising scales. Per scenario:
 ///   tracking   = tool_rms / tracking_scale
@@ -95,7 +99,7 @@ struct CostSpec {
   CostWeights weights;
   Aggregation aggregation = Aggregation::mean;
 };
-const char* to_string(Aggregation aggregation);  ///< "mean", "worst", "cvar"
+inline const char* to_string(Aggregation aggregation) { return enum_name(aggregation); }
 /// How many of n scenarios the CVaR at alpha averages: ceil(alpha n), at least 1.
 std::size_t cvar_count(double alpha, std::size_t n);
 CostSpec cost_spec_from_json(const nlohmann::json& node, const Where& at);
