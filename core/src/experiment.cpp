@@ -99,6 +99,10 @@ json to_json(const ModelSpec& m) {
 
 // ---- experiment files -------------------------------------------------------------------------
 
+namespace {
+constexpr const char* kOnlyThePlant = "only the plant has an engine (the controller's model is ours)";
+}  // namespace
+
 void read_value(const json& v, const Where& at, ModelSpec& out) { out = model_spec_from_json(v, at, out); }
 json write_value(const ModelSpec& spec) { return to_json(spec); }
 
@@ -107,7 +111,7 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   if (doc.is_object() && doc.contains("controller_model") && doc.at("controller_model").is_object())
     for (const char* key : {"engine", "integrator", "timestep"})  // before the plant's own message
       if (const json& cm = doc.at("controller_model"); cm.contains(key))
-        (at / "controller_model" / key).fail("only the plant has an engine (the controller's model is ours)", cm.at(key).dump());
+        (at / "controller_model" / key).fail(kOnlyThePlant, cm.at(key).dump());
   Experiment e;
   read_fields(doc, at, e);
   e.validate(at);
@@ -119,7 +123,7 @@ void Experiment::validate(const Where& at) const {
   reference.validate(at / "reference");
   if (controller_model.engine != PlantEngine::smctune)
     (at / "controller_model" / "engine")
-        .fail("only the plant has an engine (the controller's model is ours)", std::string("\"") + to_string(controller_model.engine) + "\"");
+        .fail(kOnlyThePlant, std::string("\"") + to_string(controller_model.engine) + "\"");
   disturbance.validate(at / "disturbance");
   for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
     (at / "initial_error")[i].check_range(initial_error[static_cast<Eigen::Index>(i)], -kPi, kPi);

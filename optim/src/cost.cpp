@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "smctune/json_io.hpp"
 #include "smctune/fields.hpp"
+#include "smctune/json_io.hpp"
 #include "smctune/ranks.hpp"
 #include "smctune/sample.hpp"
 

@@ -17,9 +17,11 @@
 // string, a fixed-size vector (a JSON array of its size), per_joint(v) (one number for all six
 // joints or an array of 6), a 3x3 matrix (three rows), an enum with a name table (enum_names), a
 // struct with its own fields() (a nested object), or std::optional of one of these (written only
-// when set, read only when present). a.required("key", v) is a key even config files must give. a.group("key", f) puts fields of the same struct into a
-// nested JSON object. Unknown keys are rejected naming the allowed ones; with Presence::required
-// (result files) every non-optional key must be there.
+// when set, read only when present); a type of another module adds read_value/write_value
+// overloads (ModelSpec, Algorithm). a.required("key", v) is a key even config files must give;
+// a.group("key", f) puts fields of the same struct into a nested JSON object. Unknown keys are
+// rejected naming the allowed ones; with Presence::required (result files) every key but the
+// std::optional ones must be there. Every message names a Where (the file and the JSON path).
 #include <cstdint>
 #include <limits>
 #include <optional>
