@@ -46,57 +46,31 @@ std::string ScenarioSpec::label() const {
   return s;
 }
 
-ScenarioSpec scenario_spec_from_json(const json& node, const Where& at) {
-  const std::string& source = at.file();
-  const JsonReader r(node, at);
-  r.allow_keys({"experiment", "disturbance_seed", "noise_seed", "disturbance", "duration",
-                "steady_after", "plant"});
-  ScenarioSpec s;
-  if (r.has("experiment") && r.node().at("experiment").is_object()) {
-    s.base = experiment_from_json(r.node().at("experiment"), source + " (" + r.field("experiment") + ")");
-    s.experiment = s.base->name;
-  } else {
-    s.experiment = r.get_string("experiment");
-    try {
-      s.base = load_experiment(s.experiment);
-    } catch (const InputError& e) {
-      fail(source, r.field("experiment"), e.what(), "\"" + s.experiment + "\"");
-    }
+void read_value(const json& v, const Where& at, ExperimentField<std::string, std::optional<Experiment>> f) {
+  if (v.is_object()) {
+    f.base = experiment_from_json(v, at.file() + " (" + at.path() + ")");
+    f.name = f.base->name;
+    return;
   }
-  auto seed = [&](const char* key) -> std::optional<std::uint64_t> {
-    if (!r.has(key)) return std::nullopt;
-    return r.get_seed(key, 0);
-  };
-  s.disturbance_seed = seed("disturbance_seed");
-  s.noise_seed = seed("noise_seed");
-  if (r.has("disturbance")) s.disturbance = r.get_bool("disturbance", false);
-  if (r.has("duration")) {
-    s.duration = r.get_number("duration");
-    check_range(source, r.field("duration"), *s.duration, 0, kMaxDuration, true);
+  read_value(v, at, f.name);
+  try {
+    f.base = load_experiment(f.name);
+  } catch (const InputError& e) {
+    at.fail(e.what(), "\"" + f.name + "\"");
   }
-  if (r.has("steady_after")) {
-    s.steady_after = r.get_number("steady_after");
-    check_range(source, r.field("steady_after"), *s.steady_after, 0, kMaxDuration);
-  }
-  if (r.has("plant")) s.plant = model_spec_from_json(r.node().at("plant"), r.where("plant"));
-  return s;
 }
 
-namespace {
-
-json scenario_json(const ScenarioSpec& s) {
-  json j = {{"experiment", s.base ? to_json(*s.base) : json(s.experiment)}};
-  if (s.disturbance_seed) j["disturbance_seed"] = *s.disturbance_seed;
-  if (s.noise_seed) j["noise_seed"] = *s.noise_seed;
-  if (s.disturbance) j["disturbance"] = *s.disturbance;
-  if (s.duration) j["duration"] = *s.duration;
-  if (s.steady_after) j["steady_after"] = *s.steady_after;
-  if (s.plant) j["plant"] = to_json(*s.plant);
-  if (s.initial_error) j["initial_error"] = vec_json(*s.initial_error);
-  return j;
+json write_value(ExperimentField<const std::string, const std::optional<Experiment>> f) {
+  return f.base ? to_json(*f.base) : json(f.name);
 }
 
-}  // namespace
+void ScenarioSpec::validate(const Where& at) const {
+  if (duration) (at / "duration").check_range(*duration, 0, kMaxDuration, true);
+  if (steady_after) (at / "steady_after").check_range(*steady_after, 0, kMaxDuration);
+  if (initial_error)
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
+      (at / "initial_error")[i].check_range((*initial_error)[static_cast<Eigen::Index>(i)], -kPi, kPi);
+}
 
 std::vector<ScenarioSpec> scenario_list_from_json(const JsonReader& r, const char* key, bool required) {
   std::vector<ScenarioSpec> out;
@@ -114,7 +88,7 @@ std::vector<ScenarioSpec> scenario_list_from_json(const JsonReader& r, const cha
           sample_spec_from_json(a[i].at("sample"), entry.where("sample")));
       for (ScenarioSpec& s : expand_sample(spec)) out.push_back(std::move(s));
     } else {
-      out.push_back(scenario_spec_from_json(a[i], Where(r.source(), field)));
+      out.push_back(read_config(a[i], Where(r.source(), field), ScenarioSpec{}));
     }
   }
   if (required && out.empty()) fail(r.source(), r.field(key), "must list at least one scenario", "[]");
@@ -126,7 +100,7 @@ json scenario_list_json(const std::vector<ScenarioSpec>& scenarios) {
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     const ScenarioSpec& s = scenarios[i];
     if (!s.sample) {
-      list.push_back(scenario_json(s));
+      list.push_back(to_json_fields(s));
       continue;
     }
     list.push_back({{"sample", to_json(*s.sample)}});

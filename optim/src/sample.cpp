@@ -147,7 +147,7 @@ SampleSpec sample_spec_from_json(const json& node, const Where& at) {
   for (const char* key : {"experiment", "duration", "steady_after", "disturbance", "plant"})
     if (r.has(key)) base[key] = r.node().at(key);
   if (!r.has("experiment")) r.get_string("experiment");  // throws "is required"
-  s.base = scenario_spec_from_json(base, at);
+  s.base = read_config(base, at, ScenarioSpec{});
   if (!r.has("count")) r.get_integer("count");  // throws "is required"
   s.count = static_cast<std::size_t>(r.get_integer_in("count", 0, 1, static_cast<long long>(kMaxSampleCount)));
   s.seed = r.get_seed("seed", s.seed);

@@ -133,9 +133,9 @@ class FieldReader {
   }
   /// A key every file must give, config files too.
   template <class T>
-  void required(const char* key, T& value) {
+  void required(const char* key, T&& value) {
     if (!node_.contains(key)) (where_ / key).fail("is required", "nothing");
-    (*this)(key, value);
+    (*this)(key, std::forward<T>(value));
   }
   template <class T>
   void operator()(const char* key, std::optional<T>& value) {

@@ -19,6 +19,20 @@ class Where;
 
 struct SampleSpec;
 
+/// A scenario's "experiment" as a field (fields.hpp): a shipped name or a file, resolved when read,
+/// or the experiment inline; written inline once resolved.
+template <class Name, class Base>
+struct ExperimentField {
+  Name& name;
+  Base& base;
+};
+template <class Name, class Base>
+ExperimentField<Name, Base> experiment_field(Name& name, Base& base) {
+  return {name, base};
+}
+void read_value(const nlohmann::json& v, const Where& at, ExperimentField<std::string, std::optional<Experiment>> f);
+nlohmann::json write_value(ExperimentField<const std::string, const std::optional<Experiment>> f);
+
 /// One closed-loop run of the scenario set: a shipped or file experiment with optional overrides.
 /// Overrides fix the random draws per scenario (common random numbers across candidates).
 struct ScenarioSpec {
@@ -39,10 +53,23 @@ struct ScenarioSpec {
   /// e.g. "circle-disturbed/seed=2/plant=ur-official"; a sampled one "circle-disturbed/sample=3@7"
   /// (index 3 of the block with seed 7)
   std::string label() const;
+
+  /// fields.hpp: one entry of a scenario list (not a "sample" block); the overrides are optional.
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("experiment", experiment_field(s.experiment, s.base));
+    a("disturbance_seed", s.disturbance_seed);
+    a("noise_seed", s.noise_seed);
+    a("disturbance", s.disturbance);
+    a("duration", s.duration);
+    a("steady_after", s.steady_after);
+    a("plant", s.plant);
+    a("initial_error", s.initial_error);
+  }
+  /// duration in (0, kMaxDuration], steady_after in [0, kMaxDuration], initial_error in [-pi, pi].
+  void validate(const Where& at) const;
 };
-/// One entry of a scenario list (not a "sample" block): {"experiment", "disturbance_seed",
-/// "noise_seed", "disturbance", "duration", "steady_after", "plant"}.
-ScenarioSpec scenario_spec_from_json(const nlohmann::json& node, const Where& at);
 /// A scenario list: plain entries and {"sample": {...}} blocks, expanded in place. `required`: the
 /// key must be there and give at least one scenario.
 class JsonReader;
