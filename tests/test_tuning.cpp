@@ -144,6 +144,26 @@ TEST(Cost, WorstCaseAggregationTakesTheLargestScenario) {
   EXPECT_GE(b.total, a.total);
 }
 
+TEST(Cost, AScenarioMayReplaceTheInitialErrorAndItIsRecorded) {
+  const CostSpec spec = cost_spec_from_json(json::parse(R"({"scenarios": [
+      {"experiment": "circle-uniform", "duration": 0.2, "steady_after": 0.1,
+       "initial_error": [0.1, 0, 0, 0, 0, -0.1]}]})"), Where("job.json", "cost"));
+  ASSERT_TRUE(spec.scenarios[0].initial_error.has_value());
+  EXPECT_EQ((*spec.scenarios[0].initial_error)[5], -0.1);
+  const json written = to_json(spec).at("scenarios").at(0);
+  EXPECT_EQ(written.at("initial_error"), json::parse("[0.1, 0, 0, 0, 0, -0.1]"));
+  EXPECT_EQ(written.at("duration"), 0.2);
+  EXPECT_TRUE(written.at("experiment").is_object()) << "recorded inline";
+  try {
+    cost_spec_from_json(json::parse(R"({"scenarios": [{"experiment": "circle-uniform",
+        "initial_error": [0, 4, 0, 0, 0, 0]}]})"), Where("job.json", "cost"));
+    FAIL() << "accepted an initial error beyond pi";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("job.json: cost.scenarios[0].initial_error[1]: must be in [-3.14159", 0), 0u)
+        << e.what();
+  }
+}
+
 TEST(Cost, ScenarioPlantOverridesTakeAnyShippedParameterSetByName) {
   // a job's scenario names a plant by its file name in data/robots/, like --params and experiment
   // files: the UR10 controller's circle run on a UR10e plant (same reach, other masses)
