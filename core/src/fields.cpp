@@ -53,7 +53,7 @@ void read_value(const json& v, const Where& at, PerJoint<Vec6> out) {
 long long read_integer(const json& v, const Where& at, long long lo, long long hi) {
   if (!v.is_number_integer()) at.fail("must be an integer", format_json(v));
   // an unsigned value above hi would wrap in get<long long>
-  const bool fits = (!v.is_number_unsigned() || v.get<std::uint64_t>() <= static_cast<std::uint64_t>(hi)) &&
+  const bool fits = (!v.is_number_unsigned() || (hi >= 0 && v.get<std::uint64_t>() <= static_cast<std::uint64_t>(hi))) &&
                     v.get<long long>() >= lo && v.get<long long>() <= hi;
   if (!fits) at.fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", format_json(v));
   return v.get<long long>();

@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <vector>
 
+#include "smctune/fields.hpp"
 #include "smctune/files.hpp"
 
 namespace smctune {
@@ -268,9 +270,8 @@ const json& JsonReader::required(const char* key) const {
 }
 
 double JsonReader::number_at(const json& v, const std::string& f) const {
-  if (!v.is_number()) fail(source_, f, "must be a number", shown(v));
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) fail(source_, f, "must be finite", x);
+  double x = 0;
+  read_value(v, Where(source_, f), x);
   return x;
 }
 
@@ -280,9 +281,8 @@ double JsonReader::get_number(const char* key, double fallback) const {
 }
 
 long long JsonReader::get_integer(const char* key) const {
-  const json& v = required(key);
-  if (!v.is_number_integer()) fail(source_, field(key), "must be an integer", shown(v));
-  return v.get<long long>();
+  return read_integer(required(key), where(key), std::numeric_limits<long long>::min(),
+                      std::numeric_limits<long long>::max());
 }
 long long JsonReader::get_integer(const char* key, long long fallback) const {
   return has(key) ? get_integer(key) : fallback;
@@ -290,19 +290,11 @@ long long JsonReader::get_integer(const char* key, long long fallback) const {
 
 long long JsonReader::get_integer_in(const char* key, long long fallback, long long lo,
                                      long long hi) const {
-  const long long v = get_integer(key, fallback);
-  if (v < lo || v > hi)
-    fail(source_, field(key), "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
-         std::to_string(v));
-  return v;
+  return has(key) ? read_integer(required(key), where(key), lo, hi) : fallback;
 }
 
 std::uint64_t JsonReader::get_seed(const char* key, std::uint64_t fallback) const {
-  if (!has(key)) return fallback;
-  const json& v = required(key);
-  if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
-    fail(source_, field(key), "must be a non-negative integer (at most 2^64-1)", shown(v));
-  return v.get<std::uint64_t>();
+  return has(key) ? read_unsigned(required(key), where(key)) : fallback;
 }
 
 bool JsonReader::get_bool(const char* key) const {
@@ -311,39 +303,28 @@ bool JsonReader::get_bool(const char* key) const {
 }
 
 bool JsonReader::get_bool(const char* key, bool fallback) const {
-  if (!has(key)) return fallback;
-  const json& v = required(key);
-  if (!v.is_boolean()) fail(source_, field(key), "must be true or false", shown(v));
-  return v.get<bool>();
+  if (has(key)) read_value(required(key), where(key), fallback);
+  return fallback;
 }
 
 std::string JsonReader::get_string(const char* key) const {
-  const json& v = required(key);
-  if (!v.is_string()) fail(source_, field(key), "must be a string", shown(v));
-  return v.get<std::string>();
+  std::string out;
+  read_value(required(key), where(key), out);
+  return out;
 }
 std::string JsonReader::get_string(const char* key, const std::string& fallback) const {
   return has(key) ? get_string(key) : fallback;
 }
 
 Vec6 JsonReader::get_joint_values(const char* key, const Vec6& fallback) const {
-  if (!has(key)) return fallback;
-  const json& v = required(key);
-  if (v.is_number()) return Vec6::Constant(number_at(v, field(key)));
-  if (!v.is_array() || v.size() != static_cast<std::size_t>(kDof))
-    fail(source_, field(key), "must be a number or an array of 6 numbers", shown(v));
-  return get_vec<kDof>(key);
+  Vec6 v = fallback;
+  if (has(key)) read_value(required(key), where(key), per_joint(v));
+  return v;
 }
 
 Mat3 JsonReader::get_mat3(const char* key) const {
-  const json& rows = array(key, 3);
   Mat3 m;
-  for (int r = 0; r < 3; ++r) {
-    const std::string fr = field(key) + "[" + std::to_string(r) + "]";
-    if (!rows[r].is_array() || rows[r].size() != 3)
-      fail(source_, fr, "must be an array of 3 numbers", shown(rows[r]));
-    for (int c = 0; c < 3; ++c) m(r, c) = number_at(rows[r][c], fr + "[" + std::to_string(c) + "]");
-  }
+  read_value(required(key), where(key), m);
   return m;
 }
 
