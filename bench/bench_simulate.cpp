@@ -10,6 +10,7 @@
 
 #include "bench_main.hpp"
 
+#include "smctune/json_io.hpp"
 #include "smctune/mujoco.hpp"
 #include "smctune/simulate.hpp"
 
@@ -70,7 +71,7 @@ void run_mujoco(benchmark::State& st, const char* law, MujocoIntegrator integrat
 /// project does not keep).
 void reference(benchmark::State& st) {
   const Experiment e = load_experiment("circle-uniform");
-  const RobotModel model(e.controller_model.resolve("bench", "controller_model"));
+  const RobotModel model(e.controller_model.resolve(Where("bench", "controller_model")));
   for (auto _ : st) benchmark::DoNotOptimize(make_reference(model, e.reference, "bench").size());
 }
 

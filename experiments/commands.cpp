@@ -180,8 +180,7 @@ int run_model(const ModelArgs& args) {
   }
   if (!args.mjcf.empty()) {
     MujocoOptions options;
-    options.integrator = mujoco_integrator_from_string(args.mjcf_integrator, "smctune model",
-                                                       "--mjcf-integrator");
+    options.integrator = mujoco_integrator_from_string(args.mjcf_integrator, Where("smctune model", "--mjcf-integrator"));
     options.timestep = args.mjcf_timestep;
     check_range("smctune model", "--mjcf-timestep", options.timestep, 0, 1, true);
     check_output_path(args.mjcf);
@@ -200,7 +199,7 @@ int run_model(const ModelArgs& args) {
 int run_simulate(const SimulateArgs& args) {
   const Gains gains =
       args.gains_file.empty()
-          ? paper_gains(find_law(args.controller, "smctune simulate", "--controller"))
+          ? paper_gains(find_law(args.controller, Where("smctune simulate", "--controller")))
           : load_gains(args.gains_file);
   const PreparedExperiment px = prepare(args.experiment);
   const std::string stem = (fs::path(args.out_dir) / (px.experiment.name + "_" + gains.name())).string();

@@ -91,15 +91,15 @@ TEST_F(Files, OnlyRegularFilesAreRead) {
 }
 
 TEST(FileNames, OnlySafeNamesBecomeFileNames) {
-  for (const char* ok : {"circle-uniform", "a", "A.b_c-9", "0x"}) EXPECT_NO_THROW(check_file_name(ok, "f", "name"));
+  for (const char* ok : {"circle-uniform", "a", "A.b_c-9", "0x"}) EXPECT_NO_THROW(check_file_name(ok, Where("f", "name")));
   for (const char* bad : {"", "../evil", "/abs", ".hidden", "-dash", "a/b", "a b", "new\nline", "x'y"}) {
-    const std::string msg = error_of([&] { check_file_name(bad, "f.json", "name"); });
+    const std::string msg = error_of([&] { check_file_name(bad, Where("f.json", "name")); });
     EXPECT_NE(msg.find("f.json: name: must be 1-100 characters"), std::string::npos) << bad << " -> " << msg;
   }
-  EXPECT_NE(error_of([] { check_file_name(std::string(101, 'a'), "f", "name"); }), "");
-  EXPECT_NO_THROW(check_relative_folder("results/optimise", "j", "out_dir"));
+  EXPECT_NE(error_of([] { check_file_name(std::string(101, 'a'), Where("f", "name")); }), "");
+  EXPECT_NO_THROW(check_relative_folder("results/optimise", Where("j", "out_dir")));
   for (const char* bad : {"/tmp/x", "../up", "a/../../b", ""})
-    EXPECT_NE(error_of([&] { check_relative_folder(bad, "j", "out_dir"); }).find("j: out_dir: must be a relative"),
+    EXPECT_NE(error_of([&] { check_relative_folder(bad, Where("j", "out_dir")); }).find("j: out_dir: must be a relative"),
               std::string::npos)
         << bad;
 }

@@ -57,7 +57,7 @@ struct Golden : ::testing::Test {
   }
   static SimResult run(const json& r) {
     Trace trace;
-    const LawDescriptor& law = find_law(r.at("controller"), "golden", "controller");
+    const LawDescriptor& law = find_law(r.at("controller"), Where("golden", "controller"));
     return simulate(*experiments.at(r.at("experiment")), paper_gains(law), trace);
   }
 };

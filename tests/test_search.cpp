@@ -518,12 +518,13 @@ TEST(Search, AlgorithmNamesConvertBothWays) {
                                              "pg_pso",    "random",   "polish"};
   EXPECT_EQ(algorithm_names(), expected);
   for (const std::string& name : expected)
-    EXPECT_EQ(to_string(algorithm_from_string(name, "f.json", "algorithm")), name);
+    EXPECT_EQ(to_string(algorithm_from_string(name, Where("f.json", "algorithm"))), name);
 }
 
 TEST(Search, AnUnknownAlgorithmMessageListsTheValidNames) {
-  const std::string msg = message_of([] { algorithm_from_string("gn_cmaes", "f.json", "stages[1].algorithm"); });
-  EXPECT_NE(msg.find("f.json: stages[1].algorithm: unknown algorithm \"gn_cmaes\""), std::string::npos) << msg;
+  const std::string msg = message_of([] { algorithm_from_string("gn_cmaes", Where("f.json", "stages[1].algorithm")); });
+  EXPECT_EQ(msg.rfind("f.json: stages[1].algorithm: unknown algorithm (valid: gn_esch, ", 0), 0u) << msg;
+  EXPECT_NE(msg.find("(got \"gn_cmaes\")"), std::string::npos) << msg;
   for (const std::string& name : algorithm_names()) EXPECT_NE(msg.find(name), std::string::npos) << name;
 }
 
@@ -615,7 +616,7 @@ TEST(Search, StageOptionsFromJsonUseDefaultsAndRejectBadInput) {
   EXPECT_NE(msg(R"({"algorithm": "ln_bobyqa", "population": 1e10})").find("stages[0].population"),
             std::string::npos);
   EXPECT_NE(msg(R"({"algorithm": "gn_mlsl_lds", "local": "ceres"})").find("stages[0].local"), std::string::npos);
-  EXPECT_NE(msg(R"({"algorithm": "bobyqa"})").find("unknown algorithm \"bobyqa\""), std::string::npos);
+  EXPECT_NE(msg(R"({"algorithm": "bobyqa"})").find("unknown algorithm (valid: "), std::string::npos);
   // MLSL always names its local optimiser (docs/TUNING.md); other stages may not name one
   EXPECT_NE(msg(R"({"algorithm": "gn_mlsl_lds"})").find("stages[0].local: is required"), std::string::npos);
   EXPECT_NE(msg(R"({"algorithm": "gn_esch", "local": "ln_bobyqa"})").find("stages[0].local: is only for gn_mlsl_lds"),

@@ -15,8 +15,8 @@ using nlohmann::json;
 
 // ---- model variations -------------------------------------------------------------------------
 
-RobotParams ModelSpec::resolve(const std::string& source, const std::string& field) const {
-  check_range(source, field + ".mass_scale", mass_scale, 0, kMaxMassScale, true);
+RobotParams ModelSpec::resolve(const Where& at) const {
+  (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);
   RobotParams p;
   if (set) {
     p = *set;
@@ -24,7 +24,7 @@ RobotParams ModelSpec::resolve(const std::string& source, const std::string& fie
     try {
       p = resolve_robot_params(params);
     } catch (const InputError& e) {
-      fail(source, field + ".params", e.what(), "\"" + params + "\"");
+      (at / "params").fail(e.what(), "\"" + params + "\"");
     }
   }
   for (LinkParams& L : p.links) {
@@ -34,7 +34,7 @@ RobotParams ModelSpec::resolve(const std::string& source, const std::string& fie
   if (payload) p.payload = *payload;
   if (armature) p.armature = *armature;
   if (friction) p.friction = *friction;
-  p.validate(source + " (" + field + ")");
+  p.validate(at.file() + " (" + at.path() + ")");
   return p;
 }
 
@@ -76,7 +76,7 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
            r.node().at(key).dump());
   if (r.has("integrator"))
     base.mujoco.integrator =
-        mujoco_integrator_from_string(r.get_string("integrator"), source, r.field("integrator"));
+        mujoco_integrator_from_string(r.get_string("integrator"), r.where("integrator"));
   if (r.has("timestep")) {
     base.mujoco.timestep = r.get_number("timestep");
     check_range(source, r.field("timestep"), base.mujoco.timestep, 0, 1, true);
@@ -119,7 +119,7 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
 }
 
 void Experiment::validate(const Where& at) const {
-  check_file_name(name, at.file(), (at / "name").path());
+  check_file_name(name, at / "name");
   reference.validate(at / "reference");
   if (controller_model.engine != PlantEngine::smctune)
     (at / "controller_model" / "engine")
@@ -129,7 +129,7 @@ void Experiment::validate(const Where& at) const {
     (at / "initial_error")[i].check_range(initial_error[static_cast<Eigen::Index>(i)], -kPi, kPi);
   sim.validate(at / "simulation");
   sim.metrics.validate(at / "metrics");
-  check_steady_window(*this, at.file(), (at / "metrics" / "steady_after").path());
+  check_steady_window(*this, at / "metrics" / "steady_after");
   check_plant_engine(*this, at / "plant");
 }
 
@@ -138,12 +138,11 @@ void check_plant_engine(const Experiment& e, const Where& plant) {
     validate_mujoco_options(e.plant.mujoco, e.reference.dt, plant);
 }
 
-void check_steady_window(const Experiment& e, const std::string& source, const std::string& field) {
+void check_steady_window(const Experiment& e, const Where& at) {
   if (!(e.sim.metrics.steady_after < e.reference.duration))
-    fail(source, field,
-         "must be below the run's duration (" + format_value(e.reference.duration) +
-             " s), or the steady-state metrics would cover the whole run",
-         e.sim.metrics.steady_after);
+    at.fail("must be below the run's duration (" + format_value(e.reference.duration) +
+                " s), or the steady-state metrics would cover the whole run",
+            e.sim.metrics.steady_after);
 }
 
 Experiment load_experiment(const std::string& name_or_path) {

@@ -122,28 +122,24 @@ std::string read_text_file(const std::string& path) {
   return os.str();
 }
 
-void check_file_name(const std::string& name, const std::string& source, const std::string& field) {
+void check_file_name(const std::string& name, const Where& at) {
   const char* rule = "must be 1-100 characters of A-Z a-z 0-9 . _ - starting with a letter or digit "
                      "(it names output files)";
-  if (name.empty() || name.size() > 100) throw InputError(source + ": " + field + ": " + rule +
-                                                          " (got " + quoted(name) + ")");
+  if (name.empty() || name.size() > 100) at.fail(rule, quoted(name));
   for (std::size_t i = 0; i < name.size(); ++i) {
     const char c = name[i];
     const bool alnum = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
     if (!alnum && (i == 0 || (c != '.' && c != '_' && c != '-')))
-      throw InputError(source + ": " + field + ": " + rule + " (got " + quoted(name) + ")");
+      at.fail(rule, quoted(name));
   }
 }
 
-void check_relative_folder(const std::string& dir, const std::string& source, const std::string& field) {
+void check_relative_folder(const std::string& dir, const Where& at) {
   const fs::path p(dir);
   bool ok = !dir.empty() && p.is_relative();
   for (const fs::path& part : p) ok = ok && part != "..";
   for (unsigned char c : dir) ok = ok && c >= 0x20 && c != 0x7f;
-  if (!ok)
-    throw InputError(source + ": " + field +
-                     ": must be a relative folder without \"..\" (give another with -o) (got " +
-                     quoted(dir) + ")");
+  if (!ok) at.fail("must be a relative folder without \"..\" (give another with -o)", quoted(dir));
 }
 
 void check_output_path(const std::string& path) {

@@ -19,13 +19,13 @@ const std::vector<const LawDescriptor*>& laws() {
   return all;
 }
 
-const LawDescriptor& find_law(const std::string& name, const std::string& source, const std::string& field) {
+const LawDescriptor& find_law(const std::string& name, const Where& at) {
   std::string valid;
   for (const LawDescriptor* l : laws()) {
     if (name == l->name) return *l;
     valid += (valid.empty() ? "" : ", ") + std::string(l->name);
   }
-  fail(source, field, "unknown controller (valid: " + valid + ")", "\"" + name + "\"");
+  at.fail("unknown controller (valid: " + valid + ")", "\"" + name + "\"");
 }
 
 int LawDescriptor::index(const std::string& key) const {
@@ -102,7 +102,7 @@ void Gains::validate(const std::string& source) const {
 Gains gains_from_json(const json& doc, const std::string& source) {
   const JsonReader r(doc, source);
   r.allow_keys({"controller", "gains", "note"});
-  const LawDescriptor& law = find_law(r.get_string("controller"), source, "controller");
+  const LawDescriptor& law = find_law(r.get_string("controller"), r.where("controller"));
   Gains g(law);
   const JsonReader k = r.object("gains");
   for (const auto& item : k.node().items())

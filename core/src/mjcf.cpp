@@ -52,14 +52,12 @@ const char* mjcf_integrator(MujocoIntegrator i) {
 
 }  // namespace
 
-MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const std::string& source,
-                                               const std::string& field) {
-  for (MujocoIntegrator i : {MujocoIntegrator::euler, MujocoIntegrator::rk4, MujocoIntegrator::implicit})
-    if (text == to_string(i)) return i;
-  fail(source, field,
-       text == "implicitfast" ? "is not in MuJoCo 2.2.2 (valid: euler, rk4, implicit)"
-                              : "unknown MuJoCo integrator (valid: euler, rk4, implicit)",
-       "\"" + text + "\"");
+MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const Where& at) {
+  for (const EnumName<MujocoIntegrator>& e : kMujocoIntegrators)
+    if (text == e.name) return e.value;
+  at.fail(text == "implicitfast" ? "is not in MuJoCo 2.2.2 (valid: euler, rk4, implicit)"
+                                 : "unknown MuJoCo integrator (valid: euler, rk4, implicit)",
+          "\"" + text + "\"");
 }
 
 void validate_mujoco_options(const MujocoOptions& o, double period, const Where& at) {

@@ -14,8 +14,8 @@ using nlohmann::json;
 
 PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source)
     : experiment(std::move(e)),
-      plant(experiment.plant.resolve(source, "plant")),
-      controller_model(experiment.controller_model.resolve(source, "controller_model")),
+      plant(experiment.plant.resolve(Where(source, "plant"))),
+      controller_model(experiment.controller_model.resolve(Where(source, "controller_model"))),
       reference(make_reference(controller_model, experiment.reference, source)),
       plant_is_controller_model(to_json(plant.params()) == to_json(controller_model.params())) {
   prepare_plant_engine(source);
@@ -23,8 +23,8 @@ PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source)
 
 PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source, const Reference& built)
     : experiment(std::move(e)),
-      plant(experiment.plant.resolve(source, "plant")),
-      controller_model(experiment.controller_model.resolve(source, "controller_model")),
+      plant(experiment.plant.resolve(Where(source, "plant"))),
+      controller_model(experiment.controller_model.resolve(Where(source, "controller_model"))),
       reference(built),
       plant_is_controller_model(to_json(plant.params()) == to_json(controller_model.params())) {
   prepare_plant_engine(source);

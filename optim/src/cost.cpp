@@ -196,8 +196,8 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
     if (s.disturbance) e.disturbance.enabled = *s.disturbance;
     if (s.duration) e.reference.duration = *s.duration;
     if (s.steady_after) e.sim.metrics.steady_after = *s.steady_after;
-    check_steady_window(e, source, "scenario " + std::to_string(i) + " (" + s.label() + "): " +
-                                       (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment"));
+    check_steady_window(e, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): " +
+                                             (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment")));
     if (s.plant) e.plant = *s.plant;
     if (s.initial_error) e.initial_error = *s.initial_error;
     check_plant_engine(e, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): plant"));

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 
 namespace smctune {
@@ -144,7 +145,7 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
           if (upper != p.upper) p.upper_reason = "set by the job";
           p.lower = lower;
           p.upper = upper;
-          if (one.has("scale")) p.scale = scale_from_string(one.get_string("scale"), source, one.field("scale"));
+          if (one.has("scale")) read_value(one.node().at("scale"), one.where("scale"), p.scale);
         }
     }
   }

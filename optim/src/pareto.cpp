@@ -45,7 +45,7 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   ParetoJob j;
   j.source = source;
   j.name = r.get_string("name", j.name);
-  check_file_name(j.name, source, "name");
+  check_file_name(j.name, r.where("name"));
 
   std::vector<const LawDescriptor*> kinds;
   const json& ctrl = r.array("controllers");
@@ -53,7 +53,7 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   for (std::size_t i = 0; i < ctrl.size(); ++i) {
     const std::string f = "controllers[" + std::to_string(i) + "]";
     if (!ctrl[i].is_string()) fail(source, f, "must be a controller name", ctrl[i].dump());
-    const LawDescriptor* k = &find_law(ctrl[i].get<std::string>(), source, f);
+    const LawDescriptor* k = &find_law(ctrl[i].get<std::string>(), Where(source, f));
     if (std::find(kinds.begin(), kinds.end(), k) != kinds.end())
       fail(source, f, "is listed twice", ctrl[i].dump());
     kinds.push_back(k);
@@ -110,7 +110,7 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   j.threads = static_cast<int>(r.get_integer_in("threads", j.threads, 0, 1024));
   j.checkpoint_every = static_cast<long>(r.get_integer_in("checkpoint_every", j.checkpoint_every, 1, 100000));
   j.out_dir = r.get_string("out_dir", j.out_dir);
-  check_relative_folder(j.out_dir, source, "out_dir");
+  check_relative_folder(j.out_dir, r.where("out_dir"));
   return j;
 }
 

@@ -19,7 +19,7 @@ RobustnessSet robustness_set_from_json(const json& doc, const std::string& sourc
   RobustnessSet s;
   s.source = source;
   s.name = r.get_string("name", s.name);
-  check_file_name(s.name, source, "name");
+  check_file_name(s.name, Where(source, "name"));
   // scenarios and weights as a job's cost reads them (one parser, the same messages)
   json cost = {{"scenarios", r.has("scenarios") ? r.node().at("scenarios") : json()}};
   if (r.has("weights")) cost["weights"] = r.node().at("weights");

@@ -285,20 +285,18 @@ std::vector<std::string> algorithm_names() {
   return names;
 }
 
-Algorithm algorithm_from_string(const std::string& name, const std::string& source,
-                                const std::string& field) {
+Algorithm algorithm_from_string(const std::string& name, const Where& at) {
   std::string valid;
   for (const EnumName<Algorithm>& e : kAlgorithms) {
     if (name == e.name) return e.value;
     valid += (valid.empty() ? "" : ", ") + std::string(e.name);
   }
-  throw InputError(source + ": " + field + ": unknown algorithm \"" + name + "\" (valid: " + valid +
-                   ")");
+  at.fail("unknown algorithm (valid: " + valid + ")", "\"" + name + "\"");
 }
 
 void read_value(const nlohmann::json& v, const Where& at, Algorithm& out) {
   if (!v.is_string()) at.fail("must be a string naming an algorithm", format_json(v));
-  out = algorithm_from_string(v.get<std::string>(), at.file(), at.field());
+  out = algorithm_from_string(v.get<std::string>(), at);
 }
 
 void StageOptions::validate(const Where& at) const {

@@ -7,15 +7,6 @@
 
 namespace smctune {
 
-const char* to_string(Scale scale) { return scale == Scale::log ? "log" : "linear"; }
-
-Scale scale_from_string(const std::string& text, const std::string& source,
-                        const std::string& field) {
-  if (text == "linear") return Scale::linear;
-  if (text == "log") return Scale::log;
-  fail(source, field, "must be \"linear\" or \"log\"", "\"" + text + "\"");
-}
-
 ParameterSpace::ParameterSpace(std::vector<Parameter> parameters, const std::string& source)
     : params_(std::move(parameters)) {
   std::set<std::string> seen;

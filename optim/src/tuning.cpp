@@ -26,8 +26,8 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   JobConfig j;
   j.source = source;
   j.name = r.get_string("name", j.name);
-  check_file_name(j.name, source, "name");
-  const LawDescriptor& law = find_law(r.get_string("controller", "smc-ierl"), source, "controller");
+  check_file_name(j.name, r.where("name"));
+  const LawDescriptor& law = find_law(r.get_string("controller", "smc-ierl"), r.where("controller"));
   // start: "paper", a gains file or tuned result, or a gains object written inline
   Gains start = paper_gains(law);
   if (r.has("start") && r.node().at("start").is_object()) {
@@ -70,7 +70,7 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
       r.get_integer_in("checkpoint_every", j.checkpoint_every, 1, std::numeric_limits<long>::max()));
   j.snap_max_odd = static_cast<int>(r.get_integer_in("snap_max_odd", j.snap_max_odd, 3, 199));
   j.out_dir = r.get_string("out_dir", j.out_dir);
-  check_relative_folder(j.out_dir, source, "out_dir");
+  check_relative_folder(j.out_dir, r.where("out_dir"));
   return j;
 }
 

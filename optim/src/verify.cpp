@@ -185,7 +185,7 @@ VerifyReport verify_seed_summary(const json& doc, const std::string& source, dou
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const JsonReader run(runs[i], source, "runs[" + std::to_string(i) + "]");
     const std::string file = run.get_string("file");
-    check_file_name(file, source, run.field("file"));  // a name in the summary's folder, no path
+    check_file_name(file, run.where("file"));  // a name in the summary's folder, no path
     const std::string path = (dir / file).string();
     const json result = read_json_file(path);
     const VerifyReport one = verify_tuned_result(result, path, rel_tol, threads);

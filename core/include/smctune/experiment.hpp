@@ -31,7 +31,7 @@ struct ModelSpec {
   /// MuJoCo with `mujoco` (integrator, timestep) (docs/SIMULATION.md "Plant engines").
   PlantEngine engine = PlantEngine::smctune;
   MujocoOptions mujoco;
-  RobotParams resolve(const std::string& source, const std::string& field) const;
+  RobotParams resolve(const Where& at) const;  ///< the set with the overrides, validated; `at`: this spec
 };
 /// {"params": name, file or an inline parameter set (resolved here), "mass_scale", "payload": {"mass", "com"}, "armature": number or [6], "friction":
 /// {"viscous", "coulomb", "coulomb_velocity"}, "engine": "smctune" | "mujoco", "integrator": "rk4" |
@@ -127,7 +127,7 @@ struct Experiment {
 Experiment experiment_from_json(const nlohmann::json& doc, const std::string& source);
 /// A file's run must outlast metrics.steady_after, or the steady-state metrics would silently be
 /// whole-run values: an InputError naming `field` otherwise (experiment files, job scenarios).
-void check_steady_window(const Experiment& e, const std::string& source, const std::string& field);
+void check_steady_window(const Experiment& e, const Where& at);
 /// A MuJoCo plant's timestep must divide the control period (validate_mujoco_options): an
 /// InputError naming `prefix`.timestep otherwise (experiment files, job scenarios).
 void check_plant_engine(const Experiment& e, const Where& plant);

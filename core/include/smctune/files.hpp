@@ -7,6 +7,8 @@
 
 namespace smctune {
 
+class Where;
+
 /// The whole content of a regular file. A missing file, a directory, a FIFO or device (which would
 /// block or never end) and an unreadable file are InputErrors naming `path`.
 std::string read_text_file(const std::string& path);
@@ -14,9 +16,9 @@ std::string read_text_file(const std::string& path);
 /// Names that become file names (experiment and job names): 1-100 characters from [A-Za-z0-9._-],
 /// the first a letter or digit, so a name is never empty, hidden, "..", absolute or a path.
 /// Otherwise an InputError "<source>: <field>: ... (got "<name>")".
-void check_file_name(const std::string& name, const std::string& source, const std::string& field);
+void check_file_name(const std::string& name, const Where& at);
 /// A relative output folder from a file (a job's out_dir): no absolute path, no ".." component.
-void check_relative_folder(const std::string& dir, const std::string& source, const std::string& field);
+void check_relative_folder(const std::string& dir, const Where& at);
 
 /// Throws an InputError if `path` exists and is not a regular file (a directory, a FIFO, ...), so a
 /// command can refuse a bad output path before it starts working.

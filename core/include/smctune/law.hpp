@@ -14,6 +14,8 @@
 
 namespace smctune {
 
+class Where;
+
 class Controller;
 class RobotModel;
 class Gains;
@@ -60,7 +62,7 @@ struct LawDescriptor {
 /// Every law, in a fixed order (tables, figures, compare): ctc, smc-erl, smc-ierl, stsmc, nftsmc.
 const std::vector<const LawDescriptor*>& laws();
 /// The law called `name`; an InputError "<source>: <field>: unknown controller (valid: ...)" else.
-const LawDescriptor& find_law(const std::string& name, const std::string& source, const std::string& field);
+const LawDescriptor& find_law(const std::string& name, const Where& at);
 
 /// The gain values of one law. Per-joint gains are 6-vectors; a one-number gain holds its value
 /// in every entry of its vector.

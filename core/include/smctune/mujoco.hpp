@@ -36,8 +36,7 @@ std::string to_mjcf(const RobotParams& params, const MujocoOptions& options = {}
 /// ..." otherwise.
 void validate_mujoco_options(const MujocoOptions& options, double period, const Where& at);
 /// "euler" | "rk4" | "implicit"; anything else is an InputError naming `field` and the valid ones.
-MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const std::string& source,
-                                               const std::string& field);
+MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const Where& at);
 
 /// A compiled MuJoCo model of a parameter set: to_mjcf(params, options) through MuJoCo's own XML
 /// compiler (mj_loadXML, from memory). Built once, never changed, shared read-only by threads (each

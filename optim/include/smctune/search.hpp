@@ -58,9 +58,8 @@ inline constexpr EnumName<Algorithm> kAlgorithms[] = {
 };
 constexpr const auto& enum_names(Algorithm) { return kAlgorithms; }
 inline const char* to_string(Algorithm a) { return enum_name(a); }
-/// Throws InputError "<source>: <field>: unknown algorithm "x" (valid: gn_esch, ...)".
-Algorithm algorithm_from_string(const std::string& name, const std::string& source,
-                                const std::string& field);
+/// Throws InputError "<file>: <path>: unknown algorithm "x" (valid: gn_esch, ...)".
+Algorithm algorithm_from_string(const std::string& name, const Where& at);
 /// A stage's "algorithm" or "local" field (fields.hpp), with algorithm_from_string's message.
 void read_value(const nlohmann::json& v, const Where& at, Algorithm& out);
 std::vector<std::string> algorithm_names();

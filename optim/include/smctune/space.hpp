@@ -5,12 +5,14 @@
 
 #include <Eigen/Core>
 
+#include "smctune/names.hpp"
+
 namespace smctune {
 
 enum class Scale { linear, log };
-const char* to_string(Scale scale);
-Scale scale_from_string(const std::string& text, const std::string& source,
-                        const std::string& field);
+inline constexpr EnumName<Scale> kScales[] = {{Scale::linear, "linear"}, {Scale::log, "log"}};
+constexpr const auto& enum_names(Scale) { return kScales; }
+inline const char* to_string(Scale scale) { return enum_name(scale); }
 
 struct Parameter {
   std::string name;
