@@ -4,7 +4,8 @@
 # three alike. The time is each run's own timings.evaluation_seconds (the batch alone, from the
 # barrier before the first task to the last result on every rank).
 #   bench/rank_scaling.sh [build-dir] [rounds] [gains...]    (defaults: build 11 smc-ierl)
-# Prints every round's three times, then the medians and the speedups of the medians.
+# Prints every round's three times, then the medians, the speedups of the medians and the
+# scenarios per second per core.
 set -euo pipefail
 build=${1:-build}
 rounds=${2:-11}
@@ -35,10 +36,13 @@ for ((i = 1; i <= rounds; ++i)); do
   c=$(run t2 2)
   printf '%-6s %12s %12s %12s\n' "$i" "$a" "$b" "$c" | tee -a "$tmp/times"
 done
-python3 - "$tmp/times" <<'PY'
+python3 - "$tmp/times" "$((64 * ${#gains[@]}))" <<'PY'
 import statistics, sys
 rows = [list(map(float, line.split()[1:])) for line in open(sys.argv[1])]
+tasks = int(sys.argv[2])
 one, ranks, threads = (statistics.median(col) for col in zip(*rows))
 print(f"median {one:12.4f} {ranks:12.4f} {threads:12.4f}")
 print(f"speedup over 1x1: 2 ranks {one / ranks:.2f}x, 2 threads {one / threads:.2f}x")
+print(f"scenarios per second per core ({tasks} tasks): 1x1 {tasks / one:.0f}, "
+      f"2 ranks {tasks / ranks / 2:.0f}, 2 threads {tasks / threads / 2:.0f}")
 PY
