@@ -55,9 +55,6 @@ std::string format_json(const json& v) {
   return s;
 }
 
-namespace {
-std::string shown(const json& v) { return format_json(v); }
-}  // namespace
 
 std::string format_values(const Eigen::Ref<const Eigen::VectorXd>& v) {
   std::ostringstream os;
@@ -110,7 +107,7 @@ class StrictBuilder final : public json::json_sax_t {
     Frame& f = frames_.back();
     if (f.node->contains(k)) {
       pending_ = Duplicate{frames_.size(), path() + (path().empty() ? "" : ".") + k,
-                           shown(f.node->at(k))};
+                           format_json(f.node->at(k))};
     }
     f.key = k;
     f.has_key = true;
@@ -205,7 +202,7 @@ class StrictBuilder final : public json::json_sax_t {
     if (!pending_ || pending_->depth != frames_.size()) return;
     const Frame& f = frames_.back();
     throw InputError(source_ + ": " + pending_->field + ": key given twice in one object (first " +
-                     pending_->first + ", then " + shown(f.node->at(f.key)) + ")");
+                     pending_->first + ", then " + format_json(f.node->at(f.key)) + ")");
   }
 
   const std::string& text_;
@@ -242,7 +239,7 @@ std::string dump_json(const json& doc, const std::string& what, int indent) {
 JsonReader::JsonReader(const json& node, std::string source, std::string prefix)
     : node_(node), source_(std::move(source)), prefix_(std::move(prefix)) {
   if (!node_.is_object())
-    fail(source_, prefix_.empty() ? "(top level)" : prefix_, "must be an object", shown(node_));
+    fail(source_, prefix_.empty() ? "(top level)" : prefix_, "must be an object", format_json(node_));
 }
 
 std::string JsonReader::field(const std::string& key) const {
@@ -256,7 +253,7 @@ void JsonReader::allow_keys(std::initializer_list<const char*> allowed) const {
     if (!ok) {
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      fail(source_, field(item.key()), "unknown key (allowed: " + list + ")", shown(item.value()));
+      fail(source_, field(item.key()), "unknown key (allowed: " + list + ")", format_json(item.value()));
     }
   }
 }
@@ -337,7 +334,7 @@ const json& JsonReader::array(const char* key, int size) const {
   if (!v.is_array() || (size >= 0 && v.size() != static_cast<std::size_t>(size)))
     fail(source_, field(key),
          size >= 0 ? "must be an array of " + std::to_string(size) + " elements" : "must be an array",
-         v.is_array() ? "an array of " + std::to_string(v.size()) : shown(v));
+         v.is_array() ? "an array of " + std::to_string(v.size()) : format_json(v));
   return v;
 }
 
