@@ -38,6 +38,14 @@ RobotParams ModelSpec::resolve(const Where& at) const {
   return p;
 }
 
+PlantEngine plant_engine_from_json(const json& v, const Where& at) {
+  std::string name;
+  read_value(v, at, name);
+  for (const EnumName<PlantEngine>& e : kPlantEngines)
+    if (name == e.name) return e.value;
+  at.fail("unknown plant engine (valid: smctune, mujoco)", "\"" + name + "\"");
+}
+
 ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base) {
   const std::string& source = at.file();
   const JsonReader r(node, at);
@@ -62,13 +70,7 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
   }
   if (r.has("armature")) base.armature = r.get_joint_values("armature", Vec6::Zero());
   if (r.has("friction")) base.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
-  if (r.has("engine")) {
-    const std::string engine = r.get_string("engine");
-    if (engine == "smctune") base.engine = PlantEngine::smctune;
-    else if (engine == "mujoco") base.engine = PlantEngine::mujoco;
-    else fail(source, r.field("engine"), "unknown plant engine (valid: smctune, mujoco)",
-              "\"" + engine + "\"");
-  }
+  if (r.has("engine")) base.engine = plant_engine_from_json(r.node().at("engine"), r.where("engine"));
   for (const char* key : {"integrator", "timestep"})
     if (r.has(key) && base.engine != PlantEngine::mujoco)
       fail(source, r.field(key),

@@ -100,7 +100,7 @@ std::pair<double, double> bootstrap_mean_interval(const std::vector<double>& val
   for (double& mean : means) {
     double sum = 0;
     for (std::size_t i = 0; i < values.size(); ++i) {
-      const auto j = static_cast<std::size_t>(static_cast<double>(rng() >> 11) * 0x1.0p-53 * n);
+      const auto j = static_cast<std::size_t>(uniform01(rng) * n);
       sum += values[std::min(j, values.size() - 1)];
     }
     mean = sum / n;

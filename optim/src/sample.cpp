@@ -37,21 +37,17 @@ std::mt19937_64 stream(std::uint64_t seed, std::size_t index, Stream field) {
   return std::mt19937_64(seq);
 }
 
-/// A double in [0, 1) from the top 53 bits.
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-std::string shown(const json& v) { return v.is_string() ? "\"" + v.get<std::string>() + "\"" : v.dump(); }
 
 SampleDistribution distribution_from_json(const json& v, const std::string& source, const std::string& field,
                                           Domain d) {
   SampleDistribution s;
   if (v.is_number()) {
-    s.value = JsonReader(json::object(), source).number_at(v, field);
+    read_value(v, Where(source, field), s.value);
     check_range(source, field, s.value, d.lo, d.hi);
     return s;
   }
   if (!v.is_object())
-    fail(source, field, "must be a number or {\"distribution\": \"uniform\" | \"normal\", ...}", shown(v));
+    fail(source, field, "must be a number or {\"distribution\": \"uniform\" | \"normal\", ...}", format_json(v));
   const std::string prefix = field;
   const JsonReader r(v, source, prefix);
   const std::string kind = r.get_string("distribution");
@@ -71,7 +67,7 @@ SampleDistribution distribution_from_json(const json& v, const std::string& sour
     s.min = r.get_number("min", d.lo);
     s.max = r.get_number("max", d.hi);
   } else {
-    fail(source, sub("distribution"), "unknown distribution (valid: uniform, normal)", shown(r.node().at("distribution")));
+    fail(source, sub("distribution"), "unknown distribution (valid: uniform, normal)", format_json(r.node().at("distribution")));
   }
   check_range(source, sub("min"), s.min, d.lo, d.hi);
   check_range(source, sub("max"), s.max, d.lo, d.hi);
@@ -87,7 +83,7 @@ std::vector<SampleDistribution> components_from_json(const JsonReader& r, const 
   std::vector<SampleDistribution> out;
   if (v.is_array()) {
     if (v.size() != static_cast<std::size_t>(n))
-      fail(r.source(), r.field(key), "must be one distribution or an array of " + std::to_string(n), shown(v));
+      fail(r.source(), r.field(key), "must be one distribution or an array of " + std::to_string(n), format_json(v));
     for (int i = 0; i < n; ++i)
       out.push_back(distribution_from_json(v[static_cast<std::size_t>(i)], r.source(),
                                            r.field(key) + "[" + std::to_string(i) + "]", d));
@@ -125,10 +121,10 @@ Eigen::Matrix<double, N, 1> draw_components(const std::vector<SampleDistribution
 double SampleDistribution::draw(std::mt19937_64& rng) const {
   switch (kind) {
     case Kind::fixed: return value;
-    case Kind::uniform: return min + (max - min) * unit(rng);
+    case Kind::uniform: return min + (max - min) * uniform01(rng);
     case Kind::normal: {
-      const double u1 = 1.0 - unit(rng);  // (0, 1]: the logarithm is finite
-      const double u2 = unit(rng);
+      const double u1 = 1.0 - uniform01(rng);  // (0, 1]: the logarithm is finite
+      const double u2 = uniform01(rng);
       const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);  // Box-Muller
       return std::clamp(mean + sd * z, min, max);
     }
@@ -164,23 +160,15 @@ SampleSpec sample_spec_from_json(const json& node, const Where& at) {
   if (r.has("engines")) {
     const json& a = r.array("engines");
     if (a.empty()) fail(source, r.field("engines"), "must list at least one engine", "[]");
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::string f = r.field("engines") + "[" + std::to_string(i) + "]";
-      const std::string name = a[i].is_string() ? a[i].get<std::string>() : "";
-      if (name == "smctune") s.engines.push_back(PlantEngine::smctune);
-      else if (name == "mujoco") s.engines.push_back(PlantEngine::mujoco);
-      else fail(source, f, "unknown plant engine (valid: smctune, mujoco)", shown(a[i]));
-    }
+    for (std::size_t i = 0; i < a.size(); ++i) s.engines.push_back(plant_engine_from_json(a[i], r.where("engines")[i]));
   }
   return s;
 }
 
 json to_json(const SampleSpec& s) {
-  json j = {{"count", s.count}, {"seed", s.seed}, {"experiment", to_json(*s.base.base)}};
-  if (s.base.duration) j["duration"] = *s.base.duration;
-  if (s.base.steady_after) j["steady_after"] = *s.base.steady_after;
-  if (s.base.disturbance) j["disturbance"] = *s.base.disturbance;
-  if (s.base.plant) j["plant"] = to_json(*s.base.plant);
+  json j = to_json_fields(s.base);  // experiment (inline), duration, steady_after, disturbance, plant
+  j["count"] = s.count;
+  j["seed"] = s.seed;
   if (s.mass_scale) j["mass_scale"] = to_json(*s.mass_scale);
   if (s.payload_mass) j["payload_mass"] = to_json(*s.payload_mass);
   const std::pair<const char*, const std::vector<SampleDistribution>*> lists[] = {
@@ -233,7 +221,7 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
     }
     if (!s.engines.empty()) {
       auto rng = stream(s.seed, i, engine_stream);
-      p.engine = s.engines[static_cast<std::size_t>(unit(rng) * static_cast<double>(s.engines.size()))];
+      p.engine = s.engines[static_cast<std::size_t>(uniform01(rng) * static_cast<double>(s.engines.size()))];
     }
     sc.plant = p;
     if (!s.initial_error.empty())
@@ -252,7 +240,7 @@ json sample_draws_json(const std::vector<ScenarioSpec>& scenarios) {
     const ModelSpec& p = *s.plant;
     json j = {{"scenario", s.label()}, {"sample", s.sample_index}, {"mass_scale", p.mass_scale},
               {"engine", to_string(p.engine)}};
-    if (p.payload) j["payload"] = {{"mass", p.payload->mass}, {"com", vec_json(p.payload->com)}};
+    if (p.payload) j["payload"] = to_json_fields(*p.payload);
     if (p.armature) j["armature"] = vec_json(*p.armature);
     if (p.friction) j["friction"] = to_json_fields(*p.friction);
     if (s.initial_error) j["initial_error"] = vec_json(*s.initial_error);
