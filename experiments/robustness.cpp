@@ -35,11 +35,9 @@ std::string runs_csv(const std::vector<std::string>& labels, const std::vector<C
   os << '\n';
   for (std::size_t g = 0; g < costs.size(); ++g)
     for (const ScenarioCost& c : costs[g].scenarios) {
-      const Metrics& m = c.metrics;
-      os << g << ',' << labels[g] << ',' << c.label << ',' << (c.status == RunStatus::failed ? 1 : 0) << ','
-         << c.total << ',' << 1e3 * m.tool_rms << ',' << 1e3 * m.tool_max << ',' << 1e3 * m.tool_steady_rms << ','
-         << m.tool_convergence_time << ',' << m.torque_variation_total << ',' << m.hf_power_share_total << ','
-         << m.effort_total << ',' << m.saturation_time_any << '\n';
+      os << g << ',' << labels[g] << ',' << c.label << ',' << (c.status == RunStatus::failed ? 1 : 0);
+      for (std::size_t k = 0; k < robustness_metric_names().size(); ++k) os << ',' << robustness_value(c, k);
+      os << '\n';
     }
   return os.str();
 }

@@ -53,22 +53,24 @@ const std::vector<std::string>& robustness_metric_names() {
   return names;
 }
 
+double robustness_value(const ScenarioCost& c, std::size_t k) {
+  const Metrics& m = c.metrics;
+  const double values[] = {c.total,
+                           1e3 * m.tool_rms,
+                           1e3 * m.tool_max,
+                           1e3 * m.tool_steady_rms,
+                           m.tool_convergence_time,
+                           m.torque_variation_total,
+                           m.hf_power_share_total,
+                           m.effort_total,
+                           m.saturation_time_any};
+  return values[k];
+}
+
 std::vector<double> robustness_values(const CostBreakdown& cost, std::size_t k) {
   std::vector<double> v;
-  for (const ScenarioCost& c : cost.scenarios) {
-    if (k > 0 && c.status == RunStatus::failed) continue;  // a metric of a cut-short run means little
-    const Metrics& m = c.metrics;
-    const double values[] = {c.total,
-                             1e3 * m.tool_rms,
-                             1e3 * m.tool_max,
-                             1e3 * m.tool_steady_rms,
-                             m.tool_convergence_time,
-                             m.torque_variation_total,
-                             m.hf_power_share_total,
-                             m.effort_total,
-                             m.saturation_time_any};
-    v.push_back(values[k]);
-  }
+  for (const ScenarioCost& c : cost.scenarios)
+    if (k == 0 || c.status != RunStatus::failed) v.push_back(robustness_value(c, k));  // a cut-short run's metrics mean little
   return v;
 }
 

@@ -43,6 +43,8 @@ struct RobustnessSummary {
 
 /// The metrics summarised, in order (a name per column of the CSV and panel of the figure).
 const std::vector<std::string>& robustness_metric_names();
+/// Metric k of one run, in the units its name gives.
+double robustness_value(const ScenarioCost& run, std::size_t k);
 /// The values of metric k for each scenario of `cost` that counts for it (completed runs; all for "cost").
 std::vector<double> robustness_values(const CostBreakdown& cost, std::size_t k);
 
