@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "bench_main.hpp"
@@ -18,18 +19,24 @@ namespace {
 
 using namespace smctune;
 
+/// The loop of the experiment: as its file says, none (the ideal loop at the same period and
+/// substeps), or its profile with a latency of 1.5 periods (two held torques per period).
+enum class LoopVariant { as_shipped, ideal, fractional_latency };
+
 void run(benchmark::State& st, const char* law, const char* experiment,
-         IntegratorMethod method = IntegratorMethod::rk4) {
+         IntegratorMethod method = IntegratorMethod::rk4, LoopVariant loop = LoopVariant::as_shipped) {
   Experiment e = load_experiment(experiment);
   e.sim.integrator.method = method;
+  if (loop == LoopVariant::ideal) e.loop.reset();
+  if (loop == LoopVariant::fractional_latency && e.loop) e.loop->latency = 1.5 * e.reference.dt;
   const PreparedExperiment px(e, experiment);
   const Gains gains = paper_gains(law);
   Trace trace;
   double simulated = 0;
   // simulate() calls of this benchmark so far in this process, all of Google Benchmark's runs of it
   // included (bench/instructions_per_period.sh divides callgrind's count by it)
-  static std::map<std::pair<std::string, IntegratorMethod>, long> calls;
-  long& so_far = calls[{law, method}];
+  static std::map<std::tuple<std::string, std::string, IntegratorMethod, LoopVariant>, long> calls;
+  long& so_far = calls[{law, experiment, method, loop}];
   for (auto _ : st) {
     const SimResult r = simulate(px, gains, trace);
     benchmark::DoNotOptimize(r.metrics.tool_rms);
@@ -86,6 +93,17 @@ BENCHMARK_CAPTURE(run, smc_ierl, "smc-ierl", "circle-uniform")
 // the integrator alternative: Dormand-Prince 5(4), rtol 1e-10, atol 1e-12, restarted every period
 BENCHMARK_CAPTURE(run, smc_ierl_adaptive, "smc-ierl", "circle-uniform",
                   IntegratorMethod::adaptive)
+    ->Unit(benchmark::kMillisecond);
+
+// The real loop (docs/SIMULATION.md, "The loop"): the paper's group 1 under ur-e-series (500 Hz,
+// 4 rk4 substeps), against the ideal loop at the same period and substeps
+BENCHMARK_CAPTURE(run, smc_ierl_e_series_ideal, "smc-ierl", "circle-uniform-ur-e-series",
+                  IntegratorMethod::rk4, LoopVariant::ideal)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, smc_ierl_e_series, "smc-ierl", "circle-uniform-ur-e-series")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(run, smc_ierl_e_series_fractional, "smc-ierl", "circle-uniform-ur-e-series",
+                  IntegratorMethod::rk4, LoopVariant::fractional_latency)
     ->Unit(benchmark::kMillisecond);
 
 // MuJoCo plant: the default (RK4, one step per period), RK4 with 0.1 ms steps (the agreement

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Instructions per control period of the closed loop, per controller (circle-uniform, paper gains,
-# one 10 s run = 10,000 periods), counted by callgrind inside smctune::simulate only (the reference,
+# one 10 s run = 10,000 periods; the *_e_series ones: group 1 under the ur-e-series loop, 5,000
+# periods of 2 ms, against the ideal loop at that period), counted by callgrind inside smctune::simulate only (the reference,
 # built once per experiment, and the benchmark harness are not counted; the run's metrics are).
 # Instruction counts do not depend on the machine's load, unlike wall times.
-#   bench/instructions_per_period.sh [build-dir]      (default: build)
+#   bench/instructions_per_period.sh [build-dir]      (default: build; BENCHMARKS="ctc ..." picks)
 # Needs valgrind. Prints one line per benchmark of bench_simulate.
 set -euo pipefail
 build=${1:-build}
@@ -13,7 +14,7 @@ command -v valgrind >/dev/null || { echo "error: valgrind not found" >&2; exit 2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 printf '%-20s %14s %8s %9s %12s\n' benchmark instructions runs periods per_period
-for name in ctc smc_erl smc_ierl smc_ierl_adaptive; do
+for name in ${BENCHMARKS:-ctc smc_erl smc_ierl smc_ierl_adaptive smc_ierl_e_series_ideal smc_ierl_e_series smc_ierl_e_series_fractional}; do
   valgrind --tool=callgrind --callgrind-out-file="$tmp/$name.cg" \
     '--toggle-collect=smctune::simulate(smctune::PreparedExperiment const&, smctune::Controller&, smctune::Trace&)' \
     "$bench" "--benchmark_filter=^run/$name\$" --benchmark_min_time=0 \

@@ -27,6 +27,7 @@ add_library(smctune_core
   src/mjcf.cpp
   src/mujoco_plant.cpp
   src/experiment.cpp
+  src/loop.cpp
   src/simulate.cpp
   src/provenance.cpp
 )

@@ -1,4 +1,4 @@
-add_executable(smctune main.cpp commands.cpp figures.cpp optimise.cpp pareto.cpp robustness.cpp)
+add_executable(smctune main.cpp commands.cpp figures.cpp optimise.cpp pareto.cpp robustness.cpp ablation.cpp)
 target_link_libraries(smctune PRIVATE smctune::core smctune::optim CLI11::CLI11)
 if(SMCTUNE_MPI)
   target_sources(smctune PRIVATE mpi_group.cpp)

@@ -281,15 +281,15 @@ int run_compare(const CompareArgs& args) {
                   "%-*s %-8s %-9s %8.3f %8.3f %9.4f %8.3f %10.4f %7.3f %9.1f %6.2f %9.1f %6.3f %7.4f\n",
                   w, r.experiment.c_str(), r.gains.name(), status, 1e3 * m.tool_rms,
                   1e3 * m.tool_mean, 1e6 * m.tool_variance, 1e3 * m.tool_max, 1e3 * m.tool_steady_rms,
-                  m.tool_convergence_time, m.torque_variation_total, 100 * m.hf_power_share_total,
+                  m.tool_convergence_time, m.chattering.torque_variation_total, 100 * m.chattering.hf_power_share_total,
                   m.effort_total, m.saturation_time_any, m.sliding_rms_total);
     table << line;
     csv << r.experiment << ',' << r.gains.name() << ',' << status << ','
         << fmt("%.6g", 1e3 * m.tool_rms) << ',' << fmt("%.6g", 1e3 * m.tool_mean) << ','
         << fmt("%.6g", 1e6 * m.tool_variance) << ',' << fmt("%.6g", 1e3 * m.tool_max) << ','
         << fmt("%.6g", 1e3 * m.tool_steady_rms) << ','
-        << fmt("%.6g", m.tool_convergence_time) << ',' << fmt("%.6g", m.torque_variation_total)
-        << ',' << fmt("%.6g", m.hf_power_share_total) << ',' << fmt("%.6g", m.effort_total) << ','
+        << fmt("%.6g", m.tool_convergence_time) << ',' << fmt("%.6g", m.chattering.torque_variation_total)
+        << ',' << fmt("%.6g", m.chattering.hf_power_share_total) << ',' << fmt("%.6g", m.effort_total) << ','
         << fmt("%.6g", m.saturation_time_any) << ',' << fmt("%.6g", m.sliding_rms_total) << '\n';
     jruns.push_back(run_json(r));
   }
@@ -331,7 +331,7 @@ int run_compare(const CompareArgs& args) {
       experiment_names.push_back(experiments[e].experiment.name);
       chatter.emplace_back();
       for (std::size_t c = 0; c < gains.size(); ++c)
-        chatter.back().push_back(runs[e * gains.size() + c].result.metrics.torque_variation_total);
+        chatter.back().push_back(runs[e * gains.size() + c].result.metrics.chattering.torque_variation_total);
     }
     figure_note = make_compare_figures(dir.string(), experiment_names, chatter);
   }

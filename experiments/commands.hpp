@@ -73,6 +73,16 @@ struct RobustnessArgs {
 };
 int run_robustness(const RobustnessArgs& args);
 
+struct AblationArgs {
+  std::string profile = "ur-e-series";   ///< the loop profile to ablate (data/loops/); <group>-<profile> experiments
+  std::vector<std::string> gains_files;  ///< tuned gains, one per law at most (a second row set)
+  std::string out_dir = "results/ablation";
+  double duration = 0;                   ///< > 0: shorter runs [s]; 0: the experiments' own
+  int threads = 0;                       ///< 0: all cores
+  bool figures = true;
+};
+int run_ablation(const AblationArgs& args);
+
 struct PickArgs {
   std::string file;                 ///< a .pareto.json
   std::string controller;           ///< whose front (may be omitted with one controller)

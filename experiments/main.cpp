@@ -144,6 +144,18 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0LL, 1000000000000LL));
   rob_cmd->add_flag("!--no-figures", rob_args.figures, "skip the gnuplot figure");
 
+  AblationArgs abl_args;
+  CLI::App* abl_cmd = app.add_subcommand(
+      "ablation", "what makes each law chatter: the ideal loop to a loop profile one factor at a time; JSON, CSV, figure");
+  abl_cmd->add_option("--profile", abl_args.profile, "loop profile (data/loops/) with <group>-<profile> experiments")
+      ->capture_default_str();
+  abl_cmd->add_option("-g,--gains", abl_args.gains_files, "tuned gains (one file per law at most): a second set of rows");
+  abl_cmd->add_option("--duration", abl_args.duration, "shorter runs [s] (0: the experiments' own)")
+      ->check(CLI::Range(0.0, 1e4));
+  abl_cmd->add_option("-o,--out", abl_args.out_dir, "output directory")->capture_default_str();
+  abl_cmd->add_option("-t,--threads", abl_args.threads, "threads (0: all cores)")->check(CLI::Range(0, 1024));
+  abl_cmd->add_flag("!--no-figures", abl_args.figures, "skip the gnuplot figure");
+
   PickArgs pick_args;
   CLI::App* pick_cmd = app.add_subcommand("pick", "write one point of a Pareto front as a gains file");
   pick_cmd->add_option("file", pick_args.file, "a .pareto.json written by pareto")->required();
@@ -207,6 +219,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand(ver_cmd)) return run_verify(ver_args);
     if (app.got_subcommand(par_cmd)) return run_pareto(par_args);
     if (app.got_subcommand(laws_cmd)) return run_laws();
+    if (app.got_subcommand(abl_cmd)) return run_ablation(abl_args);
     if (app.got_subcommand(rob_cmd)) {
       if (rob_args.experiments.empty() && rob_args.set.empty())
         throw smctune::InputError("robustness: give -e EXPERIMENTS or --set FILE");

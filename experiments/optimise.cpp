@@ -74,8 +74,8 @@ std::string table(const CostBreakdown& before, const CostBreakdown& after, const
     std::snprintf(line, sizeof line, "%-*s %10.4g %10.4g %9.3f %9.3f %11.4f %11.4f %10.1f %10.1f%s%s\n",
                   static_cast<int>(w), b.label.c_str(), b.total, a.total, 1e3 * b.metrics.tool_rms,
                   1e3 * a.metrics.tool_rms, 1e3 * b.metrics.tool_steady_rms,
-                  1e3 * a.metrics.tool_steady_rms, b.metrics.torque_variation_total,
-                  a.metrics.torque_variation_total,
+                  1e3 * a.metrics.tool_steady_rms, b.metrics.chattering.torque_variation_total,
+                  a.metrics.chattering.torque_variation_total,
                   b.status == RunStatus::failed ? "  (before: failed)" : "",
                   a.status == RunStatus::failed ? "  (after: failed)" : "");
     os << line;

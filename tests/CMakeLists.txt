@@ -72,6 +72,16 @@ smctune_cli_test(ModelTakesTheUr10eByName 0 CMD model --params ur10e --q 0,0,0,0
 smctune_cli_test(SimulateRunsTheUr10Circle 0
   CMD simulate -e circle-uniform-ur10 -c smc-ierl -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_ur10
   ERR "circle-uniform-ur10 with smc-ierl: completed")
+smctune_cli_test(SimulateRunsAnEseriesExperimentWithItsLoop 0
+  CMD simulate -e circle-uniform-ur-e-series -c ctc -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_e_series
+  ERR "circle-uniform-ur-e-series with ctc: completed")
+smctune_cli_test(AblationRunsEveryLawAndStep 0
+  CMD ablation --duration 0.5 --no-figures -o ${CMAKE_CURRENT_BINARY_DIR}/cli_ablation
+  OUT "paper +smc-ierl +all +[0-4] ")
+smctune_cli_test(AblationRejectsAnUnknownProfile 2 CMD ablation --profile no-such --no-figures
+  ERR "unknown loop profile \"no-such\"")
+smctune_cli_test(AblationRejectsAProfileWithoutItsExperiments 2 CMD ablation --profile ideal --no-figures
+  ERR "--profile ideal: rate_hz: the ablation needs the profile's rate")
 smctune_test(test_metrics test_metrics.cpp)
 
 smctune_test(test_trajectory test_trajectory.cpp)
@@ -89,6 +99,7 @@ smctune_test(test_tuning test_tuning.cpp)
 smctune_test(test_sample test_sample.cpp)
 smctune_test(test_verify test_verify.cpp)
 smctune_test(test_pareto test_pareto.cpp)
+smctune_test(test_loop test_loop.cpp)
 
 add_test(NAME cli.OptimiseVerifyInterruptResume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimise.sh $<TARGET_FILE:smctune>

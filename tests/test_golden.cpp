@@ -5,6 +5,8 @@
 // and say why in the commit (docs/REPRODUCTION.md).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <map>
 #include <memory>
@@ -23,10 +25,18 @@ namespace {
 // change (a gain, a model parameter, a formula) moves the metrics by far more than 1e-6.
 constexpr double kRelTol = 1e-6, kAbsTol = 1e-12;
 
+// Metrics added after the golden file was written (the averaged power of docs/METRICS.md): the
+// file stays as it is, so these are the only keys a run may have beyond it; their values are
+// tested against closed forms in tests/test_loop.cpp.
+const std::vector<std::string> kAddedSince = {"averaged_power", "averaged_power_total"};
+
 void expect_close(const json& want, const json& got, const std::string& where) {
   if (want.is_object()) {
     ASSERT_TRUE(got.is_object()) << where;
-    EXPECT_EQ(want.size(), got.size()) << where;
+    for (const auto& item : got.items())
+      EXPECT_TRUE(want.contains(item.key()) ||
+                  std::find(kAddedSince.begin(), kAddedSince.end(), item.key()) != kAddedSince.end())
+          << where << "." << item.key() << " is not in the golden file";
     for (const auto& item : want.items()) {
       ASSERT_TRUE(got.contains(item.key())) << where << "." << item.key();
       expect_close(item.value(), got.at(item.key()), where + "." + item.key());

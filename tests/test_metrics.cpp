@@ -176,10 +176,10 @@ TEST(Metrics, SinusoidalTorqueVariationIsFourAmplitudeTimesFrequency) {
     tr.tau[k][1] = sine(2.0, 50.0, tr.t[k]);
   }
   const Metrics m = metrics_of(tr);
-  EXPECT_NEAR(m.torque_variation[0], 4 * 5.0 * 2.0, 40.0 * 1e-3);
-  EXPECT_NEAR(m.torque_variation[1], 4 * 2.0 * 50.0, 400.0 * 1e-3);
-  EXPECT_EQ(m.torque_variation[2], 0.0);
-  EXPECT_NEAR(m.torque_variation_total, 440.0, 440.0 * 1e-3);
+  EXPECT_NEAR(m.chattering.torque_variation[0], 4 * 5.0 * 2.0, 40.0 * 1e-3);
+  EXPECT_NEAR(m.chattering.torque_variation[1], 4 * 2.0 * 50.0, 400.0 * 1e-3);
+  EXPECT_EQ(m.chattering.torque_variation[2], 0.0);
+  EXPECT_NEAR(m.chattering.torque_variation_total, 440.0, 440.0 * 1e-3);
 }
 
 TEST(Metrics, HighFrequencyShareSeparatesSinesAboveAndBelowTheCutoff) {
@@ -194,12 +194,12 @@ TEST(Metrics, HighFrequencyShareSeparatesSinesAboveAndBelowTheCutoff) {
   MetricOptions o;
   o.chatter_cutoff_hz = 15.0;
   const Metrics m = metrics_of(tr, o);
-  EXPECT_NEAR(m.hf_power_share[0], 1.0, 1e-6);
-  EXPECT_NEAR(m.hf_power_share[1], 0.0, 1e-6);
-  EXPECT_NEAR(m.hf_power_share[2], 0.1, 1e-3);
-  EXPECT_EQ(m.hf_power_share[3], 0.0);
+  EXPECT_NEAR(m.chattering.hf_power_share[0], 1.0, 1e-6);
+  EXPECT_NEAR(m.chattering.hf_power_share[1], 0.0, 1e-6);
+  EXPECT_NEAR(m.chattering.hf_power_share[2], 0.1, 1e-3);
+  EXPECT_EQ(m.chattering.hf_power_share[3], 0.0);
   // pooled: powers 1, 1, 10 (in A^2 units), high parts 1, 0, 1
-  EXPECT_NEAR(m.hf_power_share_total, 2.0 / 12.0, 1e-3);
+  EXPECT_NEAR(m.chattering.hf_power_share_total, 2.0 / 12.0, 1e-3);
 }
 
 TEST(Metrics, HighFrequencyShareOfAPrimeLengthTraceIsPadded) {
@@ -210,7 +210,7 @@ TEST(Metrics, HighFrequencyShareOfAPrimeLengthTraceIsPadded) {
   for (std::size_t k = 0; k < tr.size(); ++k)
     tr.tau[k][0] = sine(3.0, 2.0, tr.t[k]) + sine(1.0, 40.0, tr.t[k]);
   const Metrics m = metrics_of(tr);
-  EXPECT_NEAR(m.hf_power_share[0], 0.1, 5e-3);
+  EXPECT_NEAR(m.chattering.hf_power_share[0], 0.1, 5e-3);
 }
 
 TEST(Metrics, HighFrequencyShareAgreesWithADirectDft) {
@@ -223,8 +223,8 @@ TEST(Metrics, HighFrequencyShareAgreesWithADirectDft) {
     MetricOptions o;
     o.chatter_cutoff_hz = 12.0;
     const Metrics m = metrics_of(tr, o);
-    EXPECT_NEAR(m.hf_power_share[5], naive_share(x, 0.01, 12.0), 1e-12) << "n = " << n;
-    EXPECT_NEAR(m.hf_power_share_total, m.hf_power_share[5], 1e-15);
+    EXPECT_NEAR(m.chattering.hf_power_share[5], naive_share(x, 0.01, 12.0), 1e-12) << "n = " << n;
+    EXPECT_NEAR(m.chattering.hf_power_share_total, m.chattering.hf_power_share[5], 1e-15);
   }
 }
 
@@ -256,8 +256,8 @@ TEST(Metrics, EffortOfAConstantTorqueIsItsSquareTimesTheDuration) {
   EXPECT_NEAR(m.effort[1], 4.0 * 2.0, 1e-12);
   EXPECT_NEAR(m.effort[5], 2.25 * 2.0, 1e-12);
   EXPECT_NEAR(m.effort_total, (9.0 + 4.0 + 2.25) * 2.0, 1e-12);
-  EXPECT_EQ(m.torque_variation_total, 0.0);
-  EXPECT_EQ(m.hf_power_share_total, 0.0);
+  EXPECT_EQ(m.chattering.torque_variation_total, 0.0);
+  EXPECT_EQ(m.chattering.hf_power_share_total, 0.0);
 }
 
 TEST(Metrics, SaturationTimeCountsCommandsAboveTheLimit) {
@@ -296,12 +296,12 @@ TEST(Metrics, EmptyTraceGivesZeros) {
   EXPECT_EQ(m.duration, 0.0);
   EXPECT_FALSE(m.tool_converged);
   const double scalars[] = {m.tool_rms, m.tool_mean, m.tool_variance, m.tool_max,
-                            m.tool_convergence_time, m.torque_variation_total,
-                            m.hf_power_share_total, m.effort_total, m.saturation_time_any,
+                            m.tool_convergence_time, m.chattering.torque_variation_total,
+                            m.chattering.hf_power_share_total, m.effort_total, m.saturation_time_any,
                             m.sliding_rms_total};
   for (double x : scalars) EXPECT_EQ(x, 0.0);
-  for (const Vec6* v : {&m.joint_rms, &m.joint_max, &m.joint_convergence_time, &m.torque_variation,
-                        &m.hf_power_share, &m.effort, &m.saturation_time, &m.sliding_rms})
+  for (const Vec6* v : {&m.joint_rms, &m.joint_max, &m.joint_convergence_time, &m.chattering.torque_variation,
+                        &m.chattering.hf_power_share, &m.effort, &m.saturation_time, &m.sliding_rms})
     EXPECT_TRUE(v->isZero(0));
 }
 
@@ -363,7 +363,7 @@ TEST(Metrics, JsonRoundTripIsExact) {
   const Metrics back = metrics_from_json(json::parse(doc.dump()), Where("golden.json"));
   EXPECT_EQ(to_json(back), doc);
   EXPECT_EQ(back.tool_variance, m.tool_variance);
-  EXPECT_EQ(back.hf_power_share, m.hf_power_share);
+  EXPECT_EQ(back.chattering.hf_power_share, m.chattering.hf_power_share);
   EXPECT_EQ(back.joint_convergence_time, m.joint_convergence_time);
   EXPECT_EQ(back.tool_converged, m.tool_converged);
   EXPECT_EQ(back.samples, m.samples);

@@ -132,12 +132,23 @@ void Experiment::validate(const Where& at) const {
   sim.validate(at / "simulation");
   sim.metrics.validate(at / "metrics");
   check_steady_window(*this, at / "metrics" / "steady_after");
+  if (loop) {
+    loop->validate(at / "loop");
+    check_loop_period(*loop, reference.dt, at / "loop");
+  }
   check_plant_engine(*this, at / "plant");
 }
 
 void check_plant_engine(const Experiment& e, const Where& plant) {
-  if (e.plant.engine == PlantEngine::mujoco)
-    validate_mujoco_options(e.plant.mujoco, e.reference.dt, plant);
+  if (e.plant.engine != PlantEngine::mujoco) return;
+  validate_mujoco_options(e.plant.mujoco, e.reference.dt, plant);
+  // a latency's remainder splits the period: both parts must be whole MuJoCo steps
+  if (e.loop && e.loop->latency > 0) {
+    const double h = e.plant.mujoco.timestep, steps = e.loop->latency / h;
+    if (std::abs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps))
+      (plant / "timestep")
+          .fail("must divide the loop's latency (" + format_value(e.loop->latency) + " s) on engine \"mujoco\"", h);
+  }
 }
 
 void check_steady_window(const Experiment& e, const Where& at) {

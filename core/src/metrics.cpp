@@ -51,6 +51,11 @@ void check_trace(const Trace& tr, const Vec6& torque_limit) {
   check_samples(tr.s, "s", n);
   check_samples(tr.p, "p", n);
   check_samples(tr.p_d, "p_d", n);
+  if (tr.real_loop) {
+    check_samples(tr.q_m, "q_m", n);
+    check_samples(tr.dq_m, "dq_m", n);
+    check_samples(tr.tau_applied, "tau_applied", n);
+  }
   if (n > 0 && !(std::isfinite(tr.dt) && tr.dt > 0))
     throw std::invalid_argument("compute_metrics: trace.dt must be finite and > 0 (got " +
                                 number(tr.dt) + ")");
@@ -68,8 +73,10 @@ bool is_5_smooth(std::size_t m) {
 }
 
 /// Share of the power of the mean-removed columns above the cutoff, per joint and pooled
-/// (docs/METRICS.md, "High-frequency power share").
-void hf_power_share(const std::vector<Vec6>& tau, double dt, double cutoff_hz, Metrics& m) {
+/// (docs/METRICS.md, "High-frequency power share"), and the mean square of the part above the
+/// cutoff ("Averaged power"): by Parseval, (1 / (N M)) times the power of the bins above it, each
+/// bin below len/2 counted twice (its mirror image), the Nyquist bin once.
+void hf_power(const std::vector<Vec6>& tau, double dt, double cutoff_hz, Chattering& c) {
   const std::size_t n = tau.size();
   const std::size_t len = chatter_fft_length(n);
   Vec6 mean = Vec6::Zero();
@@ -81,25 +88,43 @@ void hf_power_share(const std::vector<Vec6>& tau, double dt, double cutoff_hz, M
   Eigen::FFT<double> fft;
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);  // bins 0..len/2 of the real transform (unscaled)
   const double df = 1.0 / (static_cast<double>(len) * dt);  // bin spacing [Hz]
+  const double scale = 1.0 / (static_cast<double>(n) * static_cast<double>(len));
 
   double high_all = 0, total_all = 0;
   for (int i = 0; i < kDof; ++i) {
     for (std::size_t k = 0; k < n; ++k) x[k] = tau[k][i] - mean[i];
     fft.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(len));
-    double high = 0, total = 0;
+    double high = 0, total = 0, mean_square = 0;
     for (std::size_t j = 1; j <= len / 2; ++j) {
       const double power = std::norm(spectrum[j]);
       total += power;
-      if (static_cast<double>(j) * df > cutoff_hz) high += power;
+      if (static_cast<double>(j) * df > cutoff_hz) {
+        high += power;
+        mean_square += (2 * j == len ? 1.0 : 2.0) * power;
+      }
     }
-    m.hf_power_share[i] = total > 0 ? high / total : 0.0;
+    c.hf_power_share[i] = total > 0 ? high / total : 0.0;
+    c.averaged_power[i] = mean_square * scale;
     high_all += high;
     total_all += total;
   }
-  m.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
+  c.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
+  c.averaged_power_total = c.averaged_power.sum();
 }
 
 }  // namespace
+
+Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz) {
+  Chattering c;
+  Vec6 variation = Vec6::Zero();
+  for (std::size_t k = 1; k < tau.size(); ++k) variation += (tau[k] - tau[k - 1]).cwiseAbs();
+  c.torque_variation = variation / (static_cast<double>(tau.size()) * dt);
+  c.torque_variation_total = c.torque_variation.sum();
+  hf_power(tau, dt, cutoff_hz, c);
+  return c;
+}
+
+void read_value(const json& v, const Where& at, Chattering& out) { read_fields(v, at, out, Presence::required); }
 
 void MetricOptions::validate(const Where& at) const {
   if (!(std::isfinite(tool_band) && tool_band >= 0)) (at / "tool_band").fail("must be finite and >= 0", tool_band);
@@ -162,7 +187,7 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
 
   // One pass over the joint-space quantities.
   const Vec6 limit = torque_limit * (1.0 + 1e-12);  // tolerance: a torque clamped to the limit
-  Vec6 joint_sq = Vec6::Zero(), joint_max = Vec6::Zero(), variation = Vec6::Zero();
+  Vec6 joint_sq = Vec6::Zero(), joint_max = Vec6::Zero();
   Vec6 effort_sum = Vec6::Zero(), saturated = Vec6::Zero(), sliding_sq = Vec6::Zero();
   Vec6 joint_last_out = Vec6::Zero();  // as tool_last_out, per joint (exact integers)
   std::size_t saturated_any = 0;
@@ -173,7 +198,6 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
     for (int i = 0; i < kDof; ++i)
       if (std::abs(e[i]) > options.joint_band) joint_last_out[i] = static_cast<double>(k + 1);
     const Vec6& tau = trace.tau[k];
-    if (k > 0) variation += (tau - trace.tau[k - 1]).cwiseAbs();
     effort_sum += tau.cwiseAbs2();
     const Eigen::Array<bool, kDof, 1> over = trace.tau_cmd[k].cwiseAbs().array() > limit.array();
     saturated += over.cast<double>().matrix();
@@ -183,8 +207,6 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   m.joint_rms = (joint_sq / nd).cwiseSqrt();
   m.joint_max = joint_max;
   m.joint_convergence_time = joint_last_out * dt;
-  m.torque_variation = variation / m.duration;
-  m.torque_variation_total = m.torque_variation.sum();
   m.effort = effort_sum * dt;
   m.effort_total = m.effort.sum();
   m.saturation_time = saturated * dt;
@@ -192,8 +214,21 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   m.sliding_rms = (sliding_sq / nd).cwiseSqrt();
   m.sliding_rms_total = std::sqrt(sliding_sq.sum() / nd);
 
-  hf_power_share(trace.tau, dt, options.chatter_cutoff_hz, m);
+  m.chattering = chattering_of(trace.tau, dt, options.chatter_cutoff_hz);
+  if (trace.real_loop) m.applied = chattering_of(trace.tau_applied, dt, options.chatter_cutoff_hz);
   return m;
+}
+
+double chattering_value(const Metrics& m, ChatteringMeasure measure) {
+  switch (measure) {
+    case ChatteringMeasure::torque_variation: return m.chattering.torque_variation_total;
+    case ChatteringMeasure::averaged_power: return m.chattering.averaged_power_total;
+    case ChatteringMeasure::applied_torque_variation:
+      return m.applied ? m.applied->torque_variation_total : m.chattering.torque_variation_total;
+    case ChatteringMeasure::applied_averaged_power:
+      return m.applied ? m.applied->averaged_power_total : m.chattering.averaged_power_total;
+  }
+  return m.chattering.torque_variation_total;
 }
 
 json to_json(const Metrics& m) { return to_json_fields(m); }

@@ -145,10 +145,16 @@ std::string to_mjcf(const RobotParams& p, const MujocoOptions& options) {
   }
   x << "  </worldbody>\n";
   x << "  <actuator>\n";
-  for (int i = 0; i < kDof; ++i)
-    x << "    <motor name=\"motor" << i + 1 << "\" joint=\"joint" << i + 1
+  for (int i = 0; i < kDof; ++i) {
+    x << "    ";
+    if (options.actuator_time_constant > 0)  // force = act, d act/dt = (ctrl - act) / T_a
+      x << "<general dyntype=\"filter\" dynprm=\"" << num(options.actuator_time_constant) << "\" gainprm=\"1\"";
+    else
+      x << "<motor";
+    x << " name=\"motor" << i + 1 << "\" joint=\"joint" << i + 1
       << "\" gear=\"1\" ctrllimited=\"true\" ctrlrange=\""
       << nums({-p.torque_limit[i], p.torque_limit[i]}) << "\"/>\n";
+  }
   x << "  </actuator>\n";
   x << "</mujoco>\n";
   return x.str();

@@ -127,6 +127,28 @@ bool MujocoPlant::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& 
 }
 
 bool MujocoPlant::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
+  for (int i = 0; i < kDof; ++i) data_->qfrc_applied[i] = tau[i];  // held for every step of the period
+  return step(t0, t1, q, dq);
+}
+
+bool MujocoPlant::advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q,
+                                   Vec6& dq, Vec6& tau_a, const Mat6*, const Vec6*) {
+  if (model_.model()->na != kDof) throw std::logic_error("MujocoPlant: the model has no actuator lag");
+  for (int i = 0; i < kDof; ++i) {
+    data_->ctrl[i] = command[i];
+    data_->act[i] = tau_a[i];
+    data_->qfrc_applied[i] = external[i];
+  }
+  if (!step(t0, t1, q, dq)) return false;
+  for (int i = 0; i < kDof; ++i) tau_a[i] = data_->act[i];
+  if (!tau_a.allFinite()) {
+    error_ = "non-finite actuator torque at t = " + format_value(t1);
+    return false;
+  }
+  return true;
+}
+
+bool MujocoPlant::step(double t0, double t1, Vec6& q, Vec6& dq) {
   const mjModel* m = model_.model();
   mjData* d = data_;
   const double h = m->opt.timestep, period = t1 - t0;
@@ -139,7 +161,6 @@ bool MujocoPlant::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& 
   for (int i = 0; i < kDof; ++i) {
     d->qpos[i] = q[i];
     d->qvel[i] = dq[i];
-    d->qfrc_applied[i] = tau[i];  // held for every step of the period (zero-order hold)
   }
   d->time = t0;
   int before[mjNWARNING];

@@ -29,86 +29,103 @@ namespace {
 // bits (tests/test_simulate.cpp); only the loops are unrolled and vectorised, which the library's
 // generic-length loops on 12 elements are not. Every element depends on the same element of the
 // operands only, so the loops may ignore that an operand can be the output (ivdep).
+// Two lengths: the state (q, dq), and (q, dq, tau_a) with an actuator lag.
 constexpr int kLength = 2 * kDof;
+constexpr int kLaggedLength = 3 * kDof;
 
-template <class F>
+template <int N, class F>
 inline void each(F&& f) {
 #pragma GCC ivdep
-  for (int i = 0; i < kLength; ++i) f(i);
+  for (int i = 0; i < N; ++i) f(i);
 }
 
+template <int N>
 inline void axpy(double a, const double* x, double* y) {  // y += a x (Vaxpy_Serial)
-  if (a == 1) each([&](int i) { y[i] += x[i]; });
-  else if (a == -1) each([&](int i) { y[i] -= x[i]; });
-  else each([&](int i) { y[i] += a * x[i]; });
+  if (a == 1) each<N>([&](int i) { y[i] += x[i]; });
+  else if (a == -1) each<N>([&](int i) { y[i] -= x[i]; });
+  else each<N>([&](int i) { y[i] += a * x[i]; });
 }
 
+template <int N>
 void fixed_linear_sum(realtype a, N_Vector xv, realtype b, N_Vector yv, N_Vector zv) {
   double *x = NV_DATA_S(xv), *y = NV_DATA_S(yv), *z = NV_DATA_S(zv);
-  if (b == 1 && zv == yv) return axpy(a, x, y);
-  if (a == 1 && zv == xv) return axpy(b, y, x);
-  if (a == 1 && b == 1) return each([&](int i) { z[i] = x[i] + y[i]; });
-  if (a == 1 && b == -1) return each([&](int i) { z[i] = x[i] - y[i]; });
-  if (a == -1 && b == 1) return each([&](int i) { z[i] = y[i] - x[i]; });
-  if (a == 1) return each([&](int i) { z[i] = (b * y[i]) + x[i]; });
-  if (b == 1) return each([&](int i) { z[i] = (a * x[i]) + y[i]; });
-  if (a == -1) return each([&](int i) { z[i] = (b * y[i]) - x[i]; });
-  if (b == -1) return each([&](int i) { z[i] = (a * x[i]) - y[i]; });
-  if (a == b) return each([&](int i) { z[i] = a * (x[i] + y[i]); });
-  if (a == -b) return each([&](int i) { z[i] = a * (x[i] - y[i]); });
-  each([&](int i) { z[i] = (a * x[i]) + (b * y[i]); });
+  if (b == 1 && zv == yv) return axpy<N>(a, x, y);
+  if (a == 1 && zv == xv) return axpy<N>(b, y, x);
+  if (a == 1 && b == 1) return each<N>([&](int i) { z[i] = x[i] + y[i]; });
+  if (a == 1 && b == -1) return each<N>([&](int i) { z[i] = x[i] - y[i]; });
+  if (a == -1 && b == 1) return each<N>([&](int i) { z[i] = y[i] - x[i]; });
+  if (a == 1) return each<N>([&](int i) { z[i] = (b * y[i]) + x[i]; });
+  if (b == 1) return each<N>([&](int i) { z[i] = (a * x[i]) + y[i]; });
+  if (a == -1) return each<N>([&](int i) { z[i] = (b * y[i]) - x[i]; });
+  if (b == -1) return each<N>([&](int i) { z[i] = (a * x[i]) - y[i]; });
+  if (a == b) return each<N>([&](int i) { z[i] = a * (x[i] + y[i]); });
+  if (a == -b) return each<N>([&](int i) { z[i] = a * (x[i] - y[i]); });
+  each<N>([&](int i) { z[i] = (a * x[i]) + (b * y[i]); });
 }
 
+template <int N>
 void fixed_scale(realtype c, N_Vector xv, N_Vector zv) {
   double *x = NV_DATA_S(xv), *z = NV_DATA_S(zv);
-  if (zv == xv) each([&](int i) { x[i] *= c; });
-  else if (c == 1) each([&](int i) { z[i] = x[i]; });
-  else if (c == -1) each([&](int i) { z[i] = -x[i]; });
-  else each([&](int i) { z[i] = c * x[i]; });
+  if (zv == xv) each<N>([&](int i) { x[i] *= c; });
+  else if (c == 1) each<N>([&](int i) { z[i] = x[i]; });
+  else if (c == -1) each<N>([&](int i) { z[i] = -x[i]; });
+  else each<N>([&](int i) { z[i] = c * x[i]; });
 }
 
+template <int N>
 void fixed_const(realtype c, N_Vector zv) {
   double* z = NV_DATA_S(zv);
-  each([&](int i) { z[i] = c; });
+  each<N>([&](int i) { z[i] = c; });
 }
 
+template <int N>
 realtype fixed_wrms_norm(N_Vector xv, N_Vector wv) {
   const double *x = NV_DATA_S(xv), *w = NV_DATA_S(wv);
   double sum = 0;  // in order, as N_VWSqrSumLocal_Serial
-  for (int i = 0; i < kLength; ++i) {
+  for (int i = 0; i < N; ++i) {
     const double p = x[i] * w[i];
     sum += p * p;
   }
-  const double mean = sum / kLength;
+  const double mean = sum / N;
   return mean <= 0 ? 0.0 : std::sqrt(mean);
 }
 
 // N_VLinearCombination as SUNDIALS computes it for a serial vector without fused operations (the
 // default, used before): z = c0 X0 by N_VScale, then one N_VLinearSum(c_k, X_k, 1, z, z) per term.
+template <int N>
 int fixed_linear_combination(int nvec, realtype* c, N_Vector* X, N_Vector zv) {
   if (nvec < 1) return -1;
-  fixed_scale(c[0], X[0], zv);
+  fixed_scale<N>(c[0], X[0], zv);
   double* z = NV_DATA_S(zv);
-  for (int k = 1; k < nvec; ++k) axpy(c[k], NV_DATA_S(X[k]), z);
+  for (int k = 1; k < nvec; ++k) axpy<N>(c[k], NV_DATA_S(X[k]), z);
   return 0;
+}
+
+template <int N>
+void install_ops(N_Vector v) {
+  v->ops->nvlinearsum = fixed_linear_sum<N>;
+  v->ops->nvscale = fixed_scale<N>;
+  v->ops->nvconst = fixed_const<N>;
+  v->ops->nvwrmsnorm = fixed_wrms_norm<N>;
+  v->ops->nvlinearcombination = fixed_linear_combination<N>;
 }
 
 }  // namespace
 
 void detail::use_fixed_length_ops(N_Vector v) {
-  if (NV_LENGTH_S(v) != kLength) throw std::logic_error("use_fixed_length_ops: wrong length");
-  v->ops->nvlinearsum = fixed_linear_sum;
-  v->ops->nvscale = fixed_scale;
-  v->ops->nvconst = fixed_const;
-  v->ops->nvwrmsnorm = fixed_wrms_norm;
-  v->ops->nvlinearcombination = fixed_linear_combination;
+  if (NV_LENGTH_S(v) == kLength) install_ops<kLength>(v);
+  else if (NV_LENGTH_S(v) == kLaggedLength) install_ops<kLaggedLength>(v);
+  else throw std::logic_error("use_fixed_length_ops: wrong length");
 }
 
 struct PlantIntegrator::Impl {
   const RobotModel& model;
   IntegratorOptions options;
+  const double lag;  // actuator time constant T_a [s], 0: none (the state is (q, dq))
+  const int length;  // of the state vector: 12, or 18 with the actuator torque tau_a
   Workspace ws;
-  Vec6 tau = Vec6::Zero();
+  Vec6 tau = Vec6::Zero();      // the torque on the joint (no lag), or the external part (lag)
+  Vec6 command = Vec6::Zero();  // with a lag: the command the actuator follows
   SUNContext ctx = nullptr;
   N_Vector y = nullptr;
   void* mem = nullptr;
@@ -129,10 +146,12 @@ struct PlantIntegrator::Impl {
 
   const bool has_friction;
 
-  Impl(const RobotModel& m, const IntegratorOptions& o)
-      : model(m), options(o), has_friction(m.params().friction.any()) {}
+  Impl(const RobotModel& m, const IntegratorOptions& o, double actuator_lag)
+      : model(m), options(o), lag(actuator_lag), length(actuator_lag > 0 ? kLaggedLength : kLength),
+        has_friction(m.params().friction.any()) {}
 
-  // x = (q, dq), dx = (dq, FD(q, dq, tau)). Exceptions never cross into SUNDIALS.
+  // x = (q, dq), dx = (dq, FD(q, dq, tau)); with a lag x = (q, dq, tau_a), the joint torque is
+  // tau_a + tau and d tau_a/dt = (command - tau_a) / T_a. Exceptions never cross into SUNDIALS.
   static int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
     const double* x = NV_DATA_S(y);
@@ -144,7 +163,13 @@ struct PlantIntegrator::Impl {
       // joint friction of the plant, if any, as a torque opposing dq (docs/SIMULATION.md)
       Vec6 tau_friction;
       const Vec6* tau = &self->tau;
-      if (self->has_friction) {
+      if (self->lag > 0) {
+        const Eigen::Map<const Vec6> tau_a(x + 2 * kDof);
+        tau_friction = tau_a + self->tau;
+        if (self->has_friction) tau_friction -= self->model.params().friction.torque(dq);
+        tau = &tau_friction;
+        Eigen::Map<Vec6>(dx + 2 * kDof) = (self->command - tau_a) / self->lag;
+      } else if (self->has_friction) {
         tau_friction = self->tau - self->model.params().friction.torque(dq);
         tau = &tau_friction;
       }
@@ -176,12 +201,15 @@ struct PlantIntegrator::Impl {
   }
 };
 
-PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options)
-    : impl_(std::make_unique<Impl>(plant, options)) {
+PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options,
+                                 double actuator_lag)
+    : impl_(std::make_unique<Impl>(plant, options, actuator_lag)) {
   options.validate(Where("integrator options", "simulation"));
+  if (!(actuator_lag >= 0 && std::isfinite(actuator_lag)))
+    throw std::invalid_argument("PlantIntegrator: actuator lag must be finite and >= 0");
   Impl& s = *impl_;
   if (SUNContext_Create(nullptr, &s.ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
-  s.y = N_VNew_Serial(2 * kDof, s.ctx);
+  s.y = N_VNew_Serial(s.length, s.ctx);
   if (!s.y) throw std::runtime_error("N_VNew_Serial failed");
   N_VConst(0.0, s.y);
   detail::use_fixed_length_ops(s.y);  // ARKStep's vectors are clones of y and inherit its operations
@@ -218,16 +246,25 @@ long PlantIntegrator::restarts() const { return impl_->restarts; }
 long PlantIntegrator::terms_reused() const { return impl_->terms_reused; }
 
 bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
-  return advance(t0, t1, tau, q, dq, nullptr, nullptr);
+  if (impl_->lag > 0) throw std::logic_error("PlantIntegrator: a plant with an actuator lag takes advance_actuated");
+  return advance(t0, t1, tau, q, dq, nullptr, nullptr, nullptr);
 }
 
 bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq,
                               const Mat6& M, const Vec6& nle) {
-  return advance(t0, t1, tau, q, dq, &M, &nle);
+  if (impl_->lag > 0) throw std::logic_error("PlantIntegrator: a plant with an actuator lag takes advance_actuated");
+  return advance(t0, t1, tau, q, dq, &M, &nle, nullptr);
+}
+
+bool PlantIntegrator::advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external,
+                                       Vec6& q, Vec6& dq, Vec6& tau_a, const Mat6* M, const Vec6* nle) {
+  if (!(impl_->lag > 0)) throw std::logic_error("PlantIntegrator: advance_actuated needs an actuator lag");
+  impl_->command = command;
+  return advance(t0, t1, external, q, dq, M, nle, &tau_a);
 }
 
 bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq,
-                              const Mat6* M, const Vec6* nle) {
+                              const Mat6* M, const Vec6* nle, Vec6* tau_a) {
   Impl& s = *impl_;
   s.tau = tau;  // read by every right-hand side of this interval
   double* x = NV_DATA_S(s.y);
@@ -240,12 +277,14 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   // to the previous torque), restart.
   const bool resume = s.options.method == IntegratorMethod::rk4 && s.held && t0 == s.t_held &&
                       std::memcmp(x, q.data(), kDof * sizeof(double)) == 0 &&
-                      std::memcmp(x + kDof, dq.data(), kDof * sizeof(double)) == 0;
+                      std::memcmp(x + kDof, dq.data(), kDof * sizeof(double)) == 0 &&
+                      (!tau_a || std::memcmp(x + 2 * kDof, tau_a->data(), kDof * sizeof(double)) == 0);
   s.held = false;
   int flag = ARK_SUCCESS;
   if (!resume) {
     q_state = q;
     dq_state = dq;
+    if (tau_a) Eigen::Map<Vec6>(x + 2 * kDof) = *tau_a;
     flag = ARKStepReset(s.mem, t0, s.y);  // also clears the stop time
     s.stop_time_set = false;
     ++s.restarts;
@@ -285,7 +324,8 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   }
   q = q_state;
   dq = dq_state;
-  if (!q.allFinite() || !dq.allFinite()) {
+  if (tau_a) *tau_a = Eigen::Map<const Vec6>(x + 2 * kDof);
+  if (!q.allFinite() || !dq.allFinite() || (tau_a && !tau_a->allFinite())) {
     error_ = "non-finite plant state at t = " + std::to_string(t1);
     return false;
   }

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/json_io.hpp"
+#include "smctune/dynamics.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
@@ -33,8 +34,9 @@ PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source, 
 void PreparedExperiment::prepare_plant_engine(const std::string& source) {
   if (experiment.plant.engine == PlantEngine::mujoco) {
     check_plant_engine(experiment, Where(source, "plant"));
-    mujoco = std::make_shared<const MujocoModel>(plant.params(), experiment.plant.mujoco, source,
-                                                 "plant");
+    MujocoOptions options = experiment.plant.mujoco;
+    if (experiment.loop) options.actuator_time_constant = experiment.loop->actuator_time_constant;
+    mujoco = std::make_shared<const MujocoModel>(plant.params(), options, source, "plant");
   }
 }
 
@@ -45,22 +47,9 @@ Disturbance::Disturbance(const DisturbanceSpec& spec) : spec_(spec), rng_(spec.s
 
 Vec6 Disturbance::next() {
   Vec6 d;
-  for (int i = 0; i < kDof; ++i) {
-    double x;
-    if (spec_.distribution == DisturbanceDistribution::uniform) {
-      x = uniform01(rng_);
-    } else if (has_spare_) {
-      x = spare_normal_;
-      has_spare_ = false;
-    } else {  // Box-Muller on portable uniforms (std::normal_distribution is not portable)
-      const double u1 = 1.0 - uniform01(rng_), u2 = uniform01(rng_);
-      const double r = std::sqrt(-2.0 * std::log(u1)), a = 2 * kPi * u2;
-      x = r * std::cos(a);
-      spare_normal_ = r * std::sin(a);
-      has_spare_ = true;
-    }
-    d[i] = spec_.amplitude * x;
-  }
+  for (int i = 0; i < kDof; ++i)
+    d[i] = spec_.amplitude *
+           (spec_.distribution == DisturbanceDistribution::uniform ? uniform01(rng_) : normal_(rng_));
   return d;
 }
 
@@ -87,27 +76,50 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
   const Experiment& ex = px.experiment;
   const Reference& ref = px.reference;
   const std::size_t n = ref.size();
+  // The loop's stages (loop.hpp), only when one of its elements is on: the ideal loop runs as it
+  // always has, bit for bit.
+  const LoopProfile* loop = ex.loop && !ex.loop->ideal() ? &*ex.loop : nullptr;
+  const double lag = loop ? loop->actuator_time_constant : 0.0;
   // the plant engine: ours (SUNDIALS over our dynamics) or MuJoCo, with memory of this run's own
   const std::unique_ptr<Plant> plant_engine =
       px.mujoco ? std::unique_ptr<Plant>(std::make_unique<MujocoPlant>(*px.mujoco))
-                : std::unique_ptr<Plant>(std::make_unique<PlantIntegrator>(px.plant, ex.sim.integrator));
+                : std::unique_ptr<Plant>(std::make_unique<PlantIntegrator>(px.plant, ex.sim.integrator, lag));
   Plant& plant = *plant_engine;
   Disturbance disturbance(ex.disturbance);
   controller.reset();
   tr.clear();
   tr.dt = ref.dt;
+  tr.real_loop = loop != nullptr;
   tr.reserve(n);
 
   SimResult res;
   Vec6 q = ref.q[0] - ex.initial_error, dq = ref.dq[0];
+  // Before the first command takes effect the arm is held by the controller model's gravity torque
+  // at q(0): the transport's and the rate limiter's previous command and the actuator's state.
+  std::optional<Sensor> sensor;
+  std::optional<Transport> transport;
+  Vec6 tau_a = Vec6::Zero();
+  if (loop) {
+    Workspace ws;
+    const Vec6 hold = gravity_torque(px.controller_model, ws, q);
+    sensor.emplace(*loop, ref.dt);
+    transport.emplace(*loop, ref.dt, hold);
+    tau_a = hold;
+  }
+  // The controller's M and C dq + G belong to the plant's state only when it reads that state.
+  const bool reuse_terms = px.plant_is_controller_model && (!loop || loop->exact_sensor());
   ControlInput in;
   ControlOutput out;
   for (std::size_t k = 0; k < n; ++k) {
     const double t = ref.t[k];
     const Vec6 tau_d = ex.disturbance.enabled ? disturbance.next() : Vec6::Zero();
     in.t = t;
-    in.q = q;
-    in.dq = dq;
+    if (loop) {
+      sensor->read(q, dq, in.q, in.dq);
+    } else {
+      in.q = q;
+      in.dq = dq;
+    }
     in.q_d = ref.q[k];
     in.dq_d = ref.dq[k];
     in.qdd_d = ref.qdd[k];
@@ -118,6 +130,7 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
       res.reason = "non-finite controller torque at t = " + seconds(t) + " s";
       break;
     }
+    if (loop) transport->push(out.tau);
 
     tr.t.push_back(t);
     tr.q.push_back(q);
@@ -130,13 +143,34 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
     tr.s.push_back(out.s);
     tr.p.push_back(tool_position(px.plant, q));
     tr.p_d.push_back(ref.p_d[k]);
+    if (loop) {
+      tr.q_m.push_back(in.q);
+      tr.dq_m.push_back(in.dq);
+      // what acts on the joints just after t_k: the actuator's torque, or the held command
+      tr.tau_applied.push_back(lag > 0 ? tau_a : transport->split() > 0 ? transport->older() : transport->newer());
+    }
     res.t_end = t;
     if (k + 1 == n) break;
 
-    const bool advanced =
-        px.plant_is_controller_model && out.model_terms
-            ? plant.advance(t, ref.t[k + 1], out.tau + tau_d, q, dq, out.M, out.nle)
-            : plant.advance(t, ref.t[k + 1], out.tau + tau_d, q, dq);
+    const double t1 = ref.t[k + 1];
+    const Mat6* M = reuse_terms && out.model_terms ? &out.M : nullptr;
+    const Vec6* nle = M ? &out.nle : nullptr;
+    bool advanced;
+    if (!loop) {
+      advanced = M ? plant.advance(t, t1, out.tau + tau_d, q, dq, *M, *nle)
+                   : plant.advance(t, t1, out.tau + tau_d, q, dq);
+    } else {
+      // one held torque per part of the period: [t_k, t_k + split) the older command, then the newer
+      auto part = [&](double a, double b, const Vec6& held, bool at_sample) {
+        const Mat6* m = at_sample ? M : nullptr;
+        const Vec6* c = at_sample ? nle : nullptr;
+        if (lag > 0) return plant.advance_actuated(a, b, held, tau_d, q, dq, tau_a, m, c);
+        return m ? plant.advance(a, b, held + tau_d, q, dq, *m, *c) : plant.advance(a, b, held + tau_d, q, dq);
+      };
+      const double split = transport->split();
+      advanced = split > 0 ? part(t, t + split, transport->older(), true) && part(t + split, t1, transport->newer(), false)
+                           : part(t, t1, transport->newer(), true);
+    }
     if (!advanced) {
       res.status = RunStatus::failed;
       res.reason = "integrator: " + plant.error();
@@ -147,7 +181,7 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
       res.status = RunStatus::failed;
       res.reason = "joint " + std::to_string(joint + 1) + " speed " + fmt_g(std::abs(dq[joint])) +
                    " rad/s above the " + fmt_g(ex.sim.speed_bound) + " rad/s bound at t = " +
-                   seconds(ref.t[k + 1]) + " s";
+                   seconds(t1) + " s";
       break;
     }
   }

@@ -30,6 +30,7 @@ std::string ScenarioSpec::label() const {
     std::snprintf(buf, sizeof buf, "/T=%gs", *duration);
     s += buf;
   }
+  if (loop) s += "/loop=" + (loop->name.empty() ? std::string("inline") : loop->name);
   if (plant) {
     s += "/plant=" + plant->params;
     if (plant->mass_scale != 1) s += "*" + std::to_string(plant->mass_scale).substr(0, 5);
@@ -70,6 +71,14 @@ void ScenarioSpec::validate(const Where& at) const {
   if (initial_error)
     for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
       (at / "initial_error")[i].check_range((*initial_error)[static_cast<Eigen::Index>(i)], -kPi, kPi);
+  if (loop) loop->validate(at / "loop");
+}
+
+double slowest_period(const std::vector<ScenarioSpec>& scenarios) {
+  double period = 0;
+  for (const ScenarioSpec& s : scenarios)
+    period = std::max(period, s.base ? s.base->reference.dt : load_experiment(s.experiment).reference.dt);
+  return period > 0 ? period : kBoundsPeriod;
 }
 
 std::vector<ScenarioSpec> scenario_list_from_json(const JsonReader& r, const char* key, bool required) {
@@ -200,6 +209,10 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
                                              (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment")));
     if (s.plant) e.plant = *s.plant;
     if (s.initial_error) e.initial_error = *s.initial_error;
+    if (s.loop) {
+      e.loop = *s.loop;
+      check_loop_period(*e.loop, e.reference.dt, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): loop"));
+    }
     check_plant_engine(e, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): plant"));
     // scenarios that differ only in the plant (sampled sets) share one reference: built once, copied
     const std::string key = to_json_fields(e.reference).dump() + to_json(e.controller_model).dump();
@@ -245,6 +258,14 @@ struct NumberArchive {
   template <class T>
   void operator()(const char*, T& nested) {
     T::fields(nested, *this);
+  }
+  template <class T>
+  void operator()(const char* key, std::optional<T>& v) {  // a presence flag, then the fields
+    double present = v ? 1 : 0;
+    f(present);
+    if (present == 0) return v.reset();
+    if (!v) v.emplace();
+    (*this)(key, *v);
   }
   template <class G>
   void group(const char*, G&& fields) {
@@ -306,7 +327,9 @@ std::vector<CostBreakdown> ScenarioSet::evaluate(const std::vector<Gains>& candi
     c.t_end = r.t_end;
     c.metrics = r.metrics;
     c.tracking = w.tracking * r.metrics.tool_rms / w.tracking_scale;
-    c.chattering = w.chattering * r.metrics.torque_variation_total / w.chattering_scale;
+    c.chattering = w.chattering *
+                   chattering_value(r.metrics, w.chattering_measure.value_or(ChatteringMeasure::torque_variation)) /
+                   w.chattering_scale;
     c.effort = w.effort * r.metrics.effort_total / (w.effort_scale * T);
     c.saturation = w.saturation * r.metrics.saturation_time_any / T;
     c.failure = r.status == RunStatus::failed ? w.failure * (1 + (T - r.t_end) / T) : 0.0;

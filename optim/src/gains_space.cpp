@@ -43,10 +43,17 @@ const GainSpec& spec_of(const LawDescriptor& law, const std::string& name) {
 
 }  // namespace
 
-std::vector<Parameter> default_parameters(const LawDescriptor& law) {
+std::vector<Parameter> default_parameters(const LawDescriptor& law, double period) {
   std::vector<Parameter> out;
-  for (const GainSpec& g : law.gains)
+  for (const GainSpec& g : law.gains) {
     out.push_back({g.key, g.lower, g.upper, g.log_scale ? Scale::log : Scale::linear, g.why_lower, g.why_upper});
+    if (g.period_power > 0 && period != kBoundsPeriod) {
+      Parameter& p = out.back();
+      p.upper = g.upper * std::pow(kBoundsPeriod / period, g.period_power);
+      p.upper_reason += " (stated for 1 ms; here the job's slowest control period, " + format_value(period) +
+                        " s, scales it by (1 ms / period)^" + std::to_string(g.period_power) + ")";
+    }
+  }
   return out;
 }
 
@@ -93,12 +100,12 @@ GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::
   return gains_space_from_json(json{{"per_joint", per_joint}}, paper_gains(law), Where("default space", "space"));
 }
 
-GainsSpace gains_space_from_json(const json& node, const Gains& base, const Where& at) {
+GainsSpace gains_space_from_json(const json& node, const Gains& base, const Where& at, double period) {
   const std::string& source = at.file();
   const LawDescriptor& law = base.law();
   const JsonReader r(node, at);
   r.allow_keys({"per_joint", "tune", "bounds"});
-  const std::vector<Parameter> defaults = default_parameters(law);
+  const std::vector<Parameter> defaults = default_parameters(law, period);
   auto known = [&](const std::string& name, const std::string& field) -> const GainSpec& {
     if (const int i = law.index(name); i >= 0) return law.gains[static_cast<std::size_t>(i)];
     std::string list;

@@ -40,8 +40,8 @@ void EpsilonCheck::validate(const Where& at) const {
 
 ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   const JsonReader r(doc, source);
-  r.allow_keys({"name", "note", "controllers", "spaces", "cost", "objectives", "reference", "constraints",
-                "search", "epsilon_check", "threads", "checkpoint_every", "out_dir"});
+  r.allow_keys({"name", "note", "controllers", "spaces", "cost", "objectives", "chattering_measure", "reference",
+                "constraints", "search", "epsilon_check", "threads", "checkpoint_every", "out_dir"});
   ParetoJob j;
   j.source = source;
   j.name = r.get_string("name", j.name);
@@ -65,11 +65,6 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
     for (const LawDescriptor* k : kinds) listed = listed || item.key() == k->name;
     if (!listed) fail(source, spaces.field(item.key()), "is not one of the job's controllers", item.value().dump());
   }
-  for (const LawDescriptor* k : kinds) {
-    const char* key = k->name;
-    const json space = spaces.has(key) ? spaces.node().at(key) : json::object();
-    j.spaces.push_back(gains_space_from_json(space, paper_gains(*k), spaces.where(key)));
-  }
 
   // the scenarios of an optimise job; weights and aggregation mean nothing here
   const JsonReader cost = r.object("cost");
@@ -77,6 +72,11 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   const CostSpec spec = cost_spec_from_json(cost.node(), cost.where());
   j.scenarios = spec.scenarios;
   j.held_out = spec.held_out;
+  for (const LawDescriptor* k : kinds) {
+    const char* key = k->name;
+    const json space = spaces.has(key) ? spaces.node().at(key) : json::object();
+    j.spaces.push_back(gains_space_from_json(space, paper_gains(*k), spaces.where(key), slowest_period(j.scenarios)));
+  }
 
   if (r.has("objectives")) {
     const json& a = r.array("objectives");
@@ -90,6 +90,11 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
         fail(source, f, "is listed twice", a[i].dump());
       j.objectives.push_back(c);
     }
+  }
+  if (r.has("chattering_measure")) {
+    ChatteringMeasure m{};
+    read_value(r.node().at("chattering_measure"), r.where("chattering_measure"), m);
+    j.chattering_measure = m;
   }
   const json no_reference = json::object();
   const JsonReader ref(r.has("reference") ? r.node().at("reference") : no_reference, source, "reference");
@@ -130,7 +135,7 @@ json to_json(const ParetoJob& j) {
   json cost = to_json(spec);
   cost.erase("weights");
   cost.erase("aggregation");
-  return {{"name", j.name},
+  json out = {{"name", j.name},
           {"controllers", controllers},
           {"spaces", spaces},
           {"cost", cost},
@@ -141,18 +146,21 @@ json to_json(const ParetoJob& j) {
           {"epsilon_check", to_json_fields(j.epsilon)},
           {"threads", j.threads},
           {"checkpoint_every", j.checkpoint_every}};
+  if (j.chattering_measure) out["chattering_measure"] = enum_name(*j.chattering_measure);
+  return out;
 }
 
 ParetoPoint pareto_point(const ParetoJob& job, const Eigen::VectorXd& x, CostBreakdown breakdown) {
   ParetoPoint p;
   p.x = x;
   const double n = static_cast<double>(breakdown.scenarios.size());
+  const ChatteringMeasure measure = job.chattering_measure.value_or(ChatteringMeasure::torque_variation);
   double tracking = 0, chattering = 0, effort = 0;
   for (const ScenarioCost& c : breakdown.scenarios) {
     const Metrics& m = c.metrics;
     const double T = m.duration > 0 ? m.duration : 1.0;
     tracking += 1e3 * m.tool_rms / n;
-    chattering += m.torque_variation_total / n;
+    chattering += chattering_value(m, measure) / n;
     effort += m.effort_total / T / n;
     if (job.constraints.no_failure && c.status == RunStatus::failed)
       p.violation += 1 + std::max(0.0, 1 - c.t_end / T);

@@ -60,8 +60,8 @@ double robustness_value(const ScenarioCost& c, std::size_t k) {
                            1e3 * m.tool_max,
                            1e3 * m.tool_steady_rms,
                            m.tool_convergence_time,
-                           m.torque_variation_total,
-                           m.hf_power_share_total,
+                           m.chattering.torque_variation_total,
+                           m.chattering.hf_power_share_total,
                            m.effort_total,
                            m.saturation_time_any};
   return values[k];

@@ -41,8 +41,9 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
     }
   }
   if (&start.law() != &law) fail(source, "start", "gains are for another controller", start.name());
-  j.space = gains_space_from_json(r.has("space") ? r.node().at("space") : json::object(), start, r.where("space"));
   j.cost = cost_spec_from_json(r.node().contains("cost") ? r.node().at("cost") : json(), r.where("cost"));
+  j.space = gains_space_from_json(r.has("space") ? r.node().at("space") : json::object(), start, r.where("space"),
+                                  slowest_period(j.cost.scenarios));
   const json& stages = r.array("pipeline");
   if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
   for (std::size_t i = 0; i < stages.size(); ++i) {

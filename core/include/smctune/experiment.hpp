@@ -8,6 +8,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/loop.hpp"
 #include "smctune/metrics.hpp"
 #include "smctune/plant.hpp"
 #include "smctune/trajectory.hpp"
@@ -106,6 +107,8 @@ struct Experiment {
   /// e(0) = q_d(0) - q(0): the plant starts at q_d(0) - initial_error, at rest [rad], each in [-pi, pi].
   Vec6 initial_error = (Vec6() << 0.05, -0.05, 0.05, -0.05, 0.05, -0.05).finished();
   SimOptions sim;
+  /// What sits between the controller and the plant (loop.hpp); unset: the ideal loop.
+  std::optional<LoopProfile> loop;
 
   static constexpr bool kHasFields = true;  ///< fields.hpp: an experiment file (docs/SIMULATION.md)
   template <class Self, class Archive>
@@ -119,6 +122,7 @@ struct Experiment {
     a("initial_error", per_joint(s.initial_error));
     a("simulation", s.sim);
     a("metrics", s.sim.metrics);
+    a("loop", s.loop);
   }
   /// Every constraint of the file, its parts' included; `at` is the document.
   void validate(const Where& at) const;

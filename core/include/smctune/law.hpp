@@ -44,7 +44,12 @@ struct GainSpec {
   /// An exponent conventionally a ratio of odd integers (m/p, k/l, p/q): results also give the
   /// nearest such ratio, and the polish stage tries the neighbouring ones.
   bool odd_ratio;
+  /// The upper bound's reason is the control period (K dt = 1, omega_n = 1/dt): it is stated for
+  /// kBoundsPeriod and scales as (kBoundsPeriod / period)^period_power for another period; 0: none.
+  int period_power = 0;
 };
+/// The control period the default bounds and their reasons are stated for [s].
+inline constexpr double kBoundsPeriod = 1e-3;
 
 struct LawDescriptor {
   const char* name;    ///< "smc-ierl": file key, CLI value, result field

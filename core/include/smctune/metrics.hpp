@@ -1,11 +1,13 @@
 #pragma once
 // What a closed-loop run recorded, and the figures of merit computed from it (docs/METRICS.md).
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/names.hpp"
 #include "smctune/trace.hpp"
 
 namespace smctune {
@@ -33,6 +35,33 @@ struct MetricOptions {
   void validate(const Where& at) const;
 };
 
+/// The chattering measures of one torque signal (docs/METRICS.md): the command's are a result's
+/// "chattering" object, the applied torque's (a non-ideal loop only) its "applied_chattering".
+struct Chattering {
+  Vec6 torque_variation = Vec6::Zero();  ///< total variation of tau per second [N m / s]
+  double torque_variation_total = 0;     ///< sum over joints
+  Vec6 hf_power_share = Vec6::Zero();    ///< share of (mean-removed) torque power above the cutoff
+  double hf_power_share_total = 0;       ///< same, powers summed over joints
+  /// Averaged power of the chattering: the mean square over the run of the torque's part above
+  /// the cutoff [N^2 m^2] (docs/METRICS.md, after Perez-Ventura & Fridman's AP criterion)
+  Vec6 averaged_power = Vec6::Zero();
+  double averaged_power_total = 0;       ///< sum over joints
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("torque_variation", s.torque_variation);
+    a("torque_variation_total", s.torque_variation_total);
+    a("hf_power_share", s.hf_power_share);
+    a("hf_power_share_total", s.hf_power_share_total);
+    a("averaged_power", s.averaged_power);
+    a("averaged_power_total", s.averaged_power_total);
+  }
+};
+/// The chattering measures of `tau` sampled every `dt` [s] (at least one sample).
+Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz);
+void read_value(const nlohmann::json& v, const Where& at, Chattering& out);
+
 struct Metrics {
   MetricOptions options;  ///< the options these metrics were computed with (bands, cutoff)
   std::size_t samples = 0;
@@ -48,11 +77,10 @@ struct Metrics {
   double tool_convergence_time = 0;
   bool tool_converged = false;
   Vec6 joint_convergence_time = Vec6::Zero();
-  // chattering
-  Vec6 torque_variation = Vec6::Zero();  ///< total variation of tau per second [N m / s]
-  double torque_variation_total = 0;     ///< sum over joints
-  Vec6 hf_power_share = Vec6::Zero();    ///< share of (mean-removed) torque power above the cutoff
-  double hf_power_share_total = 0;       ///< same, powers summed over joints
+  Chattering chattering;  ///< of the command (Trace::tau)
+  /// The same measures on the torque that acts on the joints (Trace::tau_applied), when the loop
+  /// is not ideal.
+  std::optional<Chattering> applied;
   // effort and saturation
   Vec6 effort = Vec6::Zero();            ///< integral of tau_i^2 dt [N^2 m^2 s]
   double effort_total = 0;
@@ -84,12 +112,8 @@ struct Metrics {
       g("max", s.joint_max);
       g("convergence_time", s.joint_convergence_time);
     });
-    a.group("chattering", [&](auto& g) {
-      g("torque_variation", s.torque_variation);
-      g("torque_variation_total", s.torque_variation_total);
-      g("hf_power_share", s.hf_power_share);
-      g("hf_power_share_total", s.hf_power_share_total);
-    });
+    a("chattering", s.chattering);
+    a("applied_chattering", s.applied);
     a.group("effort", [&](auto& g) {
       g("per_joint", s.effort);
       g("total", s.effort_total);
@@ -104,6 +128,18 @@ struct Metrics {
     });
   }
 };
+
+/// A chattering measure as a number, for cost functions and fronts: the total torque variation
+/// [N m/s] or averaged power [N^2 m^2] of the command, or of the applied torque (for an ideal loop
+/// the applied torque is the command, and these give the command's).
+enum class ChatteringMeasure { torque_variation, averaged_power, applied_torque_variation, applied_averaged_power };
+inline constexpr EnumName<ChatteringMeasure> kChatteringMeasures[] = {
+    {ChatteringMeasure::torque_variation, "torque_variation"},
+    {ChatteringMeasure::averaged_power, "averaged_power"},
+    {ChatteringMeasure::applied_torque_variation, "applied_torque_variation"},
+    {ChatteringMeasure::applied_averaged_power, "applied_averaged_power"}};
+constexpr const auto& enum_names(ChatteringMeasure) { return kChatteringMeasures; }
+double chattering_value(const Metrics& metrics, ChatteringMeasure measure);
 
 /// Computes every metric; all results are finite for any finite trace (an empty trace gives zeros).
 /// `torque_limit` [N m], >= 0 (+inf: no limit). A trace whose vectors differ in length from `t`, a

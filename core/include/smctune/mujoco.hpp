@@ -92,11 +92,16 @@ class MujocoPlant final : public Plant {
   /// MuJoCo computes its own dynamics: the model terms are ignored.
   bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6& M,
                const Vec6& nle) override;
+  /// The model's filter actuators (MujocoOptions::actuator_time_constant > 0): ctrl = command,
+  /// act = tau_a, qfrc_applied = external; act read back.
+  bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q, Vec6& dq,
+                        Vec6& tau_a, const Mat6* M, const Vec6* nle) override;
   const std::string& error() const override { return error_; }
   long rhs_evaluations() const override { return steps_; }  ///< mj_step calls so far
 
  private:
   const MujocoModel& model_;
+  bool step(double t0, double t1, Vec6& q, Vec6& dq);  ///< the period's mj_step calls
   mjData_* data_ = nullptr;
   std::string error_;
   long steps_ = 0;

@@ -56,6 +56,9 @@ struct MujocoOptions {
   /// MuJoCo's time step [s], in (0, 1]; it must divide the control period (to 1e-9 relative):
   /// period / timestep mj_step calls per period, the held torque applied at every one.
   double timestep = 1e-3;
+  /// The loop's actuator lag T_a [s] (LoopProfile, not a model file's field): > 0 makes each motor
+  /// a first-order filter actuator whose activation MuJoCo integrates with the state; 0: none.
+  double actuator_time_constant = 0;
 };
 
 /// A plant: advances the state over one control period under a held joint torque. simulate() talks
@@ -70,6 +73,12 @@ class Plant {
   /// control law computed them on an identical model); an engine may use them or ignore them.
   virtual bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6& M,
                        const Vec6& nle) = 0;
+  /// With an actuator lag (an engine built with one): the actuator's torque tau_a follows the held
+  /// `command`, T_a dtau_a/dt = command - tau_a, integrated with (q, dq), and the joints feel
+  /// tau_a + `external` (the disturbance, which no actuator filters). Advances (q, dq, tau_a).
+  /// `M`, `nle` (or null) as in advance.
+  virtual bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q,
+                                Vec6& dq, Vec6& tau_a, const Mat6* M, const Vec6* nle) = 0;
   virtual const std::string& error() const = 0;
   /// Evaluations of the right-hand side (ours) or MuJoCo steps (mj_step calls) so far.
   virtual long rhs_evaluations() const = 0;
@@ -78,7 +87,9 @@ class Plant {
 /// Owns the SUNDIALS context, state vector and integrator memory of one plant; one per thread.
 class PlantIntegrator final : public Plant {
  public:
-  PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options);
+  /// `actuator_lag`: T_a [s] of a first-order actuator (the state grows by the joints' torques;
+  /// advance_actuated then, not advance), or 0 for none.
+  PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options, double actuator_lag = 0);
   ~PlantIntegrator();
   PlantIntegrator(const PlantIntegrator&) = delete;
   PlantIntegrator& operator=(const PlantIntegrator&) = delete;
@@ -94,6 +105,8 @@ class PlantIntegrator final : public Plant {
   /// caller guarantees they belong to this model and state.
   bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6& M,
                const Vec6& nle) override;
+  bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q, Vec6& dq,
+                        Vec6& tau_a, const Mat6* M, const Vec6* nle) override;
   const std::string& error() const override { return error_; }
   long rhs_evaluations() const override;
   long restarts() const;  ///< ARKStepReset calls so far (rk4: 1 per run; adaptive: 1 per interval)
@@ -103,7 +116,7 @@ class PlantIntegrator final : public Plant {
 
  private:
   bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6* M,
-               const Vec6* nle);
+               const Vec6* nle, Vec6* tau_a);
   std::unique_ptr<Impl> impl_;
   std::string error_;
 };

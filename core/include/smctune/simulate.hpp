@@ -67,8 +67,7 @@ class Disturbance {
  private:
   DisturbanceSpec spec_;
   std::mt19937_64 rng_;
-  double spare_normal_ = 0;
-  bool has_spare_ = false;
+  StandardNormal normal_;
 };
 
 }  // namespace smctune

@@ -2,6 +2,7 @@
 // Fixed-size linear-algebra types for the 6-DOF arm and the error type of every user-facing check.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -30,6 +31,27 @@ inline PerJoint<const Vec6> per_joint(const Vec6& v) { return {v}; }
 /// Portable U[0,1) from the 53 high bits of a 64-bit Mersenne twister (whose output the C++ standard
 /// fixes; std::uniform_real_distribution's is implementation-defined). Every seeded draw uses this.
 inline double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+/// Portable N(0, 1) draws (std::normal_distribution is not portable): Box-Muller on uniform01, two
+/// uniforms giving r cos(a), then r sin(a) at the next call.
+class StandardNormal {
+ public:
+  double operator()(std::mt19937_64& rng) {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double u1 = 1.0 - uniform01(rng), u2 = uniform01(rng);
+    const double r = std::sqrt(-2.0 * std::log(u1)), a = 2 * kPi * u2;
+    spare_ = r * std::sin(a);
+    has_spare_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  double spare_ = 0;
+  bool has_spare_ = false;
+};
 
 /// Bad user input (file, field, value). The message is one line and names all three; the CLI prints
 /// it as is and exits with code 2.

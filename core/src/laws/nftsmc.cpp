@@ -62,7 +62,7 @@ const LawDescriptor& nftsmc_law() {
         1.05, 1.95, false, "the nonsingular surface needs 1 < p/q: 0.05 from the singular end",
         "and p/q < 2: 0.05 from the end where the equivalent control loses its continuity", true},
        {"K1", true, 20, GainDomain::positive, "reaching-law linear gain [1/s]", true, 0.1, 1000, true, law_detail::kSlowest,
-        law_detail::kSampled, false},
+        law_detail::kSampled, false, 1},
        {"K2", true, 2, GainDomain::positive, "reaching-law switching gain [rad/s^2]", true, 1e-3, 200, true,
         law_detail::kNegligibleK2, law_detail::kSaturatingK2, false}},
       &check,

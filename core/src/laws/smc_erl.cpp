@@ -31,9 +31,9 @@ const LawDescriptor& smc_erl_law() {
   static const LawDescriptor law{
       "smc-erl", "SMC-ERL", "#d55e00", "the paper's eq. (34) and gains K3 = 5, K1 = 20, K2 = 2",
       {{"K3", true, 5, GainDomain::positive, "sliding-surface slope [1/s]", true, 0.1, 1000, true, law_detail::kSlowest,
-        law_detail::kSampled, false},
+        law_detail::kSampled, false, 1},
        {"K1", true, 20, GainDomain::positive, "reaching-law linear gain [1/s]", true, 0.1, 1000, true,
-        law_detail::kSlowest, law_detail::kSampled, false},
+        law_detail::kSlowest, law_detail::kSampled, false, 1},
        {"K2", true, 2, GainDomain::positive, "reaching-law switching gain [rad/s^2]", true, 1e-3, 200, true,
         law_detail::kNegligibleK2, law_detail::kSaturatingK2, false}},
       nullptr,

@@ -5,8 +5,9 @@
 //   ds/dt = -k1 |s|^(1/2) sign(s) + w,  dw/dt = -k2 sign(s),
 // i.e. v = qdd_d + lambda de + k1 sig(s)^(1/2) + z with z = -w, z_{k+1} = z_k + dt k2 sign(s_k)
 // (the integral, a rectangle sum of the samples before, like CTC's). A continuous control that
-// reaches s = ds = 0 in finite time against perturbations with a bounded derivative L when
-// k1 = 1.5 sqrt(L), k2 = 1.1 L (the choice throughout Levant's work; docs/CONTROL.md).
+// reaches s = ds = 0 in finite time against perturbations with a bounded derivative L when k1 and
+// k2 are large enough (about k1 >= 9.2 sqrt(L) at k2 = 1.1 L); the defaults k1 = 1.5 sqrt(L),
+// k2 = 1.1 L are Levant's pairing for his differentiator, not that condition (docs/CONTROL.md).
 #include "model_based.hpp"
 #include "rate_bounds.hpp"
 
@@ -41,16 +42,17 @@ const LawDescriptor& stsmc_law() {
   static const LawDescriptor law{
       "stsmc", "ST-SMC", "#cc79a7",
       "super-twisting (Levant 1993; Moreno and Osorio 2012); defaults ours: lambda = 5 as SMC-ERL's K3, "
-      "k1 = 1.5 sqrt(L) = 15, k2 = 1.1 L = 110 for L = 100 rad/s^3",
+      "k1 = 1.5 sqrt(L) = 15, k2 = 1.1 L = 110 for L = 100 rad/s^3 (the differentiator's pairing: no guarantee "
+      "for the controller, which asks for about k1 >= 9.2 sqrt(L) at k2 = 1.1 L)",
       {{"lambda", true, 5, GainDomain::positive, "sliding-surface slope [1/s]", true, 0.1, 1000, true, law_detail::kSlowest,
-        law_detail::kSampled, false},
+        law_detail::kSampled, false, 1},
        {"k1", true, 15, GainDomain::positive, "super-twisting proportional gain [rad^(1/2)/s^(3/2)]", true, 0.1, 1000,
         true, "k1 |s|^(1/2) below 0.01 rad/s^2 at |s| = 0.01 rad/s: no effect",
         "k1 |s|^(1/2) = 224 rad/s^2 at |s| = 0.05 rad/s: the term alone saturates joint 2 (180 rad/s^2)", false},
        {"k2", true, 110, GainDomain::positive, "super-twisting integral gain [rad/s^3]", true, 0.1, 1e5, true,
         "k2 T = 1 rad/s^2 over the whole 10 s run: the integral has no effect",
         "k2 dt = 100 rad/s^2 per 1 ms sample: the integral crosses joint 2's whole authority in two samples",
-        false}},
+        false, 1}},
       nullptr,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Stsmc>(m, g); }};
   return law;

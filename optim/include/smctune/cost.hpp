@@ -46,6 +46,7 @@ struct ScenarioSpec {
   std::optional<double> steady_after;           ///< [s] metrics.steady_after (must be < duration)
   std::optional<ModelSpec> plant;               ///< another plant (variation); controller model kept
   std::optional<Vec6> initial_error;            ///< [rad] replaces the experiment's (sampled sets)
+  std::optional<LoopProfile> loop;              ///< replaces the experiment's loop (loop.hpp)
   /// Set when the scenario is sample `sample_index` of a "sample" block (sample.hpp): the block is
   /// what a recorded job holds, and it expands to the same scenarios again.
   std::shared_ptr<const SampleSpec> sample;
@@ -66,10 +67,14 @@ struct ScenarioSpec {
     a("steady_after", s.steady_after);
     a("plant", s.plant);
     a("initial_error", s.initial_error);
+    a("loop", s.loop);
   }
   /// duration in (0, kMaxDuration], steady_after in [0, kMaxDuration], initial_error in [-pi, pi].
   void validate(const Where& at) const;
 };
+/// The longest control period (reference.dt) of resolved scenarios [s]: the period the default
+/// gain bounds follow (default_parameters); kBoundsPeriod for none.
+double slowest_period(const std::vector<ScenarioSpec>& scenarios);
 /// A scenario list: plain entries and {"sample": {...}} blocks, expanded in place. `required`: the
 /// key must be there and give at least one scenario.
 class JsonReader;
@@ -86,7 +91,7 @@ constexpr const auto& enum_names(Aggregation) { return kAggregations; }
 
 /// Weights and normalising scales. Per scenario:
 ///   tracking   = tool_rms / tracking_scale
-///   chattering = torque_variation_total / chattering_scale
+///   chattering = chattering_measure / chattering_scale (default measure: torque_variation_total)
 ///   effort     = effort_total / (effort_scale * duration)
 ///   saturation = saturation_time_any / duration
 ///   failure    = failed ? 1 + (duration - t_end) / duration : 0     (in [1, 2], earlier is worse)
@@ -100,6 +105,9 @@ struct CostWeights {
   double tracking_scale = 1e-3;     ///< [m]
   double chattering_scale = 100.0;  ///< [N m / s]
   double effort_scale = 1e3;        ///< [N^2 m^2]
+  /// Which chattering measure the chattering term takes (metrics.hpp; unset: torque_variation, of
+  /// the command); chattering_scale is in its unit.
+  std::optional<ChatteringMeasure> chattering_measure;
   /// The CVaR aggregation's share of worst scenarios, in (0, 1] (1: the mean); "cvar_alpha" of the
   /// cost, beside "aggregation", not of "weights".
   double cvar_alpha = 0.1;
@@ -115,6 +123,7 @@ struct CostWeights {
     a("tracking_scale", s.tracking_scale);
     a("chattering_scale", s.chattering_scale);
     a("effort_scale", s.effort_scale);
+    a("chattering_measure", s.chattering_measure);
   }
   /// Weights in [0, kMaxCostWeight], scales in [kMinCostScale, kMaxCostScale] (every term finite).
   void validate(const Where& at) const;

@@ -40,15 +40,18 @@ class GainsSpace {
   std::vector<std::string> per_joint_;
 };
 
-/// The law's gains in descriptor order with their default bounds, scales and reasons.
-std::vector<Parameter> default_parameters(const LawDescriptor& law);
+/// The law's gains in descriptor order with their default bounds, scales and reasons, for a loop
+/// whose control period is `period` [s] (the slowest of a job's scenarios): upper bounds whose
+/// reason is the period (GainSpec::period_power) follow it.
+std::vector<Parameter> default_parameters(const LawDescriptor& law, double period = kBoundsPeriod);
 /// Default space: every gain the descriptor tunes by default, shared by all joints unless listed in
 /// `per_joint`; base gains are the law's defaults.
 GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::string>& per_joint = {});
 
 /// {"per_joint": ["K1", "K2"], "tune": ["mu1", ...] (default: the descriptor's),
 ///  "bounds": {"mu1": {"lower": 0.1, "upper": 50, "scale": "log"}, ...}} (each key optional).
-GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const Where& at);
+GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const Where& at,
+                                 double period = kBoundsPeriod);
 nlohmann::json to_json(const GainsSpace& space);
 
 /// A ratio of odd integers n/d.

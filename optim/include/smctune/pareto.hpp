@@ -89,6 +89,9 @@ struct ParetoJob {
   std::vector<GainsSpace> spaces;  ///< one per controller, in the job's order; base gains = the start
   std::vector<ScenarioSpec> scenarios, held_out;
   std::vector<Criterion> objectives = {Criterion::tracking, Criterion::chattering};
+  /// What the "chattering" objective measures (metrics.hpp; unset: the command's total torque
+  /// variation); its reference point is in that measure's unit.
+  std::optional<ChatteringMeasure> chattering_measure;
   /// The fixed reference point of the hypervolume, per objective (defaults: tracking 5 mm,
   /// chattering 2000 N m/s, effort 1e4 N^2 m^2), the same for every controller.
   std::vector<double> reference;

@@ -6,7 +6,7 @@ struct _generic_N_Vector;  // SUNDIALS' N_Vector is a pointer to it
 namespace smctune::detail {
 
 /// Replaces N_VLinearSum, N_VScale, N_VConst, N_VWrmsNorm and N_VLinearCombination of a serial
-/// N_Vector of length 12 (and of every later clone of it) by versions for that length: the same
+/// N_Vector of length 12 or 18 (and of every later clone of it) by versions for that length: the same
 /// special cases and the same arithmetic in the same order as SUNDIALS 6.4.1's serial vector with
 /// its default operations (fused operations off), so the same bits, in fewer instructions. Throws std::logic_error for another length.
 void use_fixed_length_ops(_generic_N_Vector* v);
