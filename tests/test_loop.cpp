@@ -39,7 +39,8 @@ SimResult run(const Experiment& e, const Gains& g, Trace& tr) {
 /// An independent latency loop: the controller reads the exact state at t_k; the plant integrates,
 /// on our engine, [t_k, t_k + f) with the command of sample k - n - 1 and [t_k + f, t_{k+1}) with
 /// that of k - n (L = n h + f), the gravity torque at q(0) before any. Returns the states.
-std::vector<Vec6> delayed_loop(const PreparedExperiment& px, const Gains& gains, int n, double f) {
+std::vector<Vec6> delayed_loop(const PreparedExperiment& px, const Gains& gains, int n, double f,
+                               int first_steps = 1, int second_steps = 1) {
   const Reference& ref = px.reference;
   auto ctrl = make_controller(px.controller_model, gains);
   PlantIntegrator plant(px.plant, px.experiment.sim.integrator);
@@ -63,7 +64,9 @@ std::vector<Vec6> delayed_loop(const PreparedExperiment& px, const Gains& gains,
     if (k + 1 == ref.size()) break;
     const long kk = static_cast<long>(k);
     if (f > 0) {
+      plant.set_substeps(first_steps);
       EXPECT_TRUE(plant.advance(ref.t[k], ref.t[k] + f, command(kk - n - 1), q, dq));
+      plant.set_substeps(second_steps);
       EXPECT_TRUE(plant.advance(ref.t[k] + f, ref.t[k + 1], command(kk - n), q, dq));
     } else {
       EXPECT_TRUE(plant.advance(ref.t[k], ref.t[k + 1], command(kk - n), q, dq));
@@ -132,6 +135,20 @@ TEST(Loop, AFractionalLatencyHoldsTwoTorquesInAPeriod) {
       ASSERT_EQ(tr.tau_applied[k], tr.tau[k - n - 1]) << k;
     }
   }
+}
+
+TEST(Loop, AFractionalLatencySharesThePeriodsSubstepsBetweenItsParts) {
+  // 4 substeps, L = 1.25 periods: the first part (a quarter period) takes 1 step, the second 3
+  Experiment e = short_run("circle-uniform");
+  e.sim.integrator.substeps = 4;
+  e.loop = LoopProfile{};
+  e.loop->latency = 1.25e-3;
+  const PreparedExperiment px(e, "test");
+  Trace tr;
+  const SimResult r = simulate(px, paper_gains("smc-ierl"), tr);
+  EXPECT_LE(max_state_difference(tr.q, delayed_loop(px, paper_gains("smc-ierl"), 1, 0.25e-3, 1, 3)), 1e-12);
+  // 4 RK4 steps of 4 right-hand sides a period, and the one the run's first restart adds
+  EXPECT_EQ(r.rhs_evaluations, 4 * 4 * static_cast<long>(tr.size() - 1) + 1);
 }
 
 TEST(Loop, QuantisedPositionsAreExactMultiplesOfTheStep) {
@@ -339,6 +356,31 @@ TEST(Loop, AveragedPowerIsTheMeanSquareAboveTheCutoff) {
   double ms = 0;
   for (const Vec6& x : tr.tau) ms += x[0] * x[0] / 10000;
   EXPECT_NEAR(c.averaged_power[0], ms, 1e-12);
+}
+
+TEST(Loop, AveragedPowerCoversTheSteadyWindowOnly) {
+  // a 50 N m start-up spike on joint 3, then 0.5 N m at 100 Hz on joint 1 from t = 1 s: over the
+  // window t >= 1 s (2,000 samples, whole periods, no padding) the averaged power is 0.125 exactly
+  Trace tr;
+  tr.dt = 1e-3;
+  for (int k = 0; k < 3000; ++k) {
+    Vec6 tau = Vec6::Zero();
+    if (k >= 1000) tau[0] = 0.5 * std::sin(2 * kPi * 100 * (k * 1e-3));
+    if (k == 10) tau[2] = 50;
+    tr.t.push_back(k * 1e-3);
+    tr.tau.push_back(tau);
+    for (std::vector<Vec6>* v : {&tr.q, &tr.dq, &tr.q_d, &tr.dq_d, &tr.tau_cmd, &tr.tau_d, &tr.s}) v->push_back(Vec6::Zero());
+    tr.p.push_back(Vec3::Zero());
+    tr.p_d.push_back(Vec3::Zero());
+  }
+  MetricOptions options;
+  options.steady_after = 1.0;
+  const Metrics m = compute_metrics(tr, Vec6::Constant(100), options);
+  EXPECT_NEAR(m.chattering.averaged_power[0], 0.125, 1e-12);
+  EXPECT_NEAR(m.chattering.averaged_power[2], 0, 1e-20);
+  EXPECT_GT(m.chattering.hf_power_share[2], 0.5);  // the share still covers the whole run
+  options.steady_after = 0;
+  EXPECT_GT(compute_metrics(tr, Vec6::Constant(100), options).chattering.averaged_power[2], 0.1);
 }
 
 TEST(Loop, GainBoundsStatedForTheSamplePeriodFollowTheSlowestPeriod) {

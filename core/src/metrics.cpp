@@ -72,15 +72,18 @@ bool is_5_smooth(std::size_t m) {
   return m == 1;
 }
 
-/// Share of the power of the mean-removed columns above the cutoff, per joint and pooled
-/// (docs/METRICS.md, "High-frequency power share"), and the mean square of the part above the
-/// cutoff ("Averaged power"): by Parseval, (1 / (N M)) times the power of the bins above it, each
-/// bin below len/2 counted twice (its mirror image), the Nyquist bin once.
-void hf_power(const std::vector<Vec6>& tau, double dt, double cutoff_hz, Chattering& c) {
-  const std::size_t n = tau.size();
+/// The spectrum of the mean-removed samples tau[from..n) of each joint, zero-padded to
+/// chatter_fft_length(n - from): per joint, the power above the cutoff, the total (bins 1..M/2),
+/// and the mean square of the part above the cutoff (by Parseval, (1 / (N M)) times the power of
+/// the bins above it, each bin below M/2 counted twice for its mirror image, the Nyquist bin once).
+struct Band {
+  Vec6 high, total, mean_square;
+};
+Band band_power(const std::vector<Vec6>& tau, std::size_t from, double dt, double cutoff_hz) {
+  const std::size_t n = tau.size() - from;
   const std::size_t len = chatter_fft_length(n);
   Vec6 mean = Vec6::Zero();
-  for (const Vec6& x : tau) mean += x;
+  for (std::size_t k = from; k < tau.size(); ++k) mean += tau[k];
   mean /= static_cast<double>(n);
 
   std::vector<double> x(len, 0.0);  // samples n..len-1 stay zero (padding)
@@ -89,10 +92,9 @@ void hf_power(const std::vector<Vec6>& tau, double dt, double cutoff_hz, Chatter
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);  // bins 0..len/2 of the real transform (unscaled)
   const double df = 1.0 / (static_cast<double>(len) * dt);  // bin spacing [Hz]
   const double scale = 1.0 / (static_cast<double>(n) * static_cast<double>(len));
-
-  double high_all = 0, total_all = 0;
+  Band b;
   for (int i = 0; i < kDof; ++i) {
-    for (std::size_t k = 0; k < n; ++k) x[k] = tau[k][i] - mean[i];
+    for (std::size_t k = 0; k < n; ++k) x[k] = tau[from + k][i] - mean[i];
     fft.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(len));
     double high = 0, total = 0, mean_square = 0;
     for (std::size_t j = 1; j <= len / 2; ++j) {
@@ -103,24 +105,35 @@ void hf_power(const std::vector<Vec6>& tau, double dt, double cutoff_hz, Chatter
         mean_square += (2 * j == len ? 1.0 : 2.0) * power;
       }
     }
-    c.hf_power_share[i] = total > 0 ? high / total : 0.0;
-    c.averaged_power[i] = mean_square * scale;
-    high_all += high;
-    total_all += total;
+    b.high[i] = high;
+    b.total[i] = total;
+    b.mean_square[i] = mean_square * scale;
   }
-  c.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
-  c.averaged_power_total = c.averaged_power.sum();
+  return b;
 }
 
 }  // namespace
 
-Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz) {
+Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz, std::size_t steady_from) {
   Chattering c;
   Vec6 variation = Vec6::Zero();
   for (std::size_t k = 1; k < tau.size(); ++k) variation += (tau[k] - tau[k - 1]).cwiseAbs();
   c.torque_variation = variation / (static_cast<double>(tau.size()) * dt);
   c.torque_variation_total = c.torque_variation.sum();
-  hf_power(tau, dt, cutoff_hz, c);
+  // the share over the run (docs/METRICS.md, "High-frequency power share"); the averaged power
+  // over the steady window (the whole run when the window is empty)
+  const Band run = band_power(tau, 0, dt, cutoff_hz);
+  double high_all = 0, total_all = 0;
+  for (int i = 0; i < kDof; ++i) {
+    c.hf_power_share[i] = run.total[i] > 0 ? run.high[i] / run.total[i] : 0.0;
+    high_all += run.high[i];
+    total_all += run.total[i];
+  }
+  c.hf_power_share_total = total_all > 0 ? high_all / total_all : 0.0;
+  c.averaged_power = steady_from > 0 && steady_from < tau.size()
+                         ? band_power(tau, steady_from, dt, cutoff_hz).mean_square
+                         : run.mean_square;
+  c.averaged_power_total = c.averaged_power.sum();
   return c;
 }
 
@@ -158,7 +171,7 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   // Tool-point error: first pass sums, max and the last sample outside the band.
   double sum = 0, sum_sq = 0, max = 0, steady_sq = 0, steady_max = 0;
   std::size_t tool_last_out = 0;  // index of the last outside sample + 1 (0: none)
-  std::size_t steady_n = 0;
+  std::size_t steady_n = 0, steady_from = n;  // the steady window: samples steady_from.. (t_k >= steady_after)
   for (std::size_t k = 0; k < n; ++k) {
     const double e = (trace.p_d[k] - trace.p[k]).norm();
     sum += e;
@@ -166,6 +179,7 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
     max = std::max(max, e);
     if (e > options.tool_band) tool_last_out = k + 1;
     if (static_cast<double>(k) * dt >= options.steady_after) {
+      if (steady_n == 0) steady_from = k;
       steady_sq += e * e;
       steady_max = std::max(steady_max, e);
       ++steady_n;
@@ -214,8 +228,8 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   m.sliding_rms = (sliding_sq / nd).cwiseSqrt();
   m.sliding_rms_total = std::sqrt(sliding_sq.sum() / nd);
 
-  m.chattering = chattering_of(trace.tau, dt, options.chatter_cutoff_hz);
-  if (trace.real_loop) m.applied = chattering_of(trace.tau_applied, dt, options.chatter_cutoff_hz);
+  m.chattering = chattering_of(trace.tau, dt, options.chatter_cutoff_hz, steady_from);
+  if (trace.real_loop) m.applied = chattering_of(trace.tau_applied, dt, options.chatter_cutoff_hz, steady_from);
   return m;
 }
 

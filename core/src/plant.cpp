@@ -123,6 +123,7 @@ struct PlantIntegrator::Impl {
   IntegratorOptions options;
   const double lag;  // actuator time constant T_a [s], 0: none (the state is (q, dq))
   const int length;  // of the state vector: 12, or 18 with the actuator torque tau_a
+  int substeps;      // rk4 steps per advance: options.substeps unless set_substeps changed it
   Workspace ws;
   Vec6 tau = Vec6::Zero();      // the torque on the joint (no lag), or the external part (lag)
   Vec6 command = Vec6::Zero();  // with a lag: the command the actuator follows
@@ -148,6 +149,7 @@ struct PlantIntegrator::Impl {
 
   Impl(const RobotModel& m, const IntegratorOptions& o, double actuator_lag)
       : model(m), options(o), lag(actuator_lag), length(actuator_lag > 0 ? kLaggedLength : kLength),
+        substeps(o.substeps),
         has_friction(m.params().friction.any()) {}
 
   // x = (q, dq), dx = (dq, FD(q, dq, tau)); with a lag x = (q, dq, tau_a), the joint torque is
@@ -241,6 +243,11 @@ PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOption
 
 PlantIntegrator::~PlantIntegrator() = default;
 
+void PlantIntegrator::set_substeps(int substeps) {
+  if (substeps < 1 || substeps > kMaxSubsteps) throw std::logic_error("PlantIntegrator: substeps out of range");
+  impl_->substeps = substeps;
+}
+
 long PlantIntegrator::rhs_evaluations() const { return impl_->rhs_evals; }
 long PlantIntegrator::restarts() const { return impl_->restarts; }
 long PlantIntegrator::terms_reused() const { return impl_->terms_reused; }
@@ -290,13 +297,13 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
     ++s.restarts;
   }
   const bool rk4 = s.options.method == IntegratorMethod::rk4;
-  if (flag == ARK_SUCCESS && rk4) flag = ARKStepSetFixedStep(s.mem, (t1 - t0) / s.options.substeps);
+  if (flag == ARK_SUCCESS && rk4) flag = ARKStepSetFixedStep(s.mem, (t1 - t0) / s.substeps);
   // One rk4 step that ends exactly on t1 (t0 + (t1 - t0) == t1, true for t_k = k dt): one step in
   // ARK_ONE_STEP mode, whose result is the step's solution itself. Otherwise stop exactly at t1:
   // without a stop time the solver steps past the sample and interpolates back (SUNDIALS 6.4.1
   // keeps a reached stop time, so it is set again at every interval, and a single step after it
   // would be cut to nothing: once set, it is used until the next restart).
-  const bool one_step = rk4 && s.options.substeps == 1 && !s.stop_time_set && t0 + (t1 - t0) == t1;
+  const bool one_step = rk4 && s.substeps == 1 && !s.stop_time_set && t0 + (t1 - t0) == t1;
   if (flag == ARK_SUCCESS && !one_step) {
     flag = ARKStepSetStopTime(s.mem, t1);
     s.stop_time_set = true;

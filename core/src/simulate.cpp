@@ -1,5 +1,6 @@
 #include "smctune/simulate.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -106,6 +107,15 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
     transport.emplace(*loop, ref.dt, hold);
     tau_a = hold;
   }
+  // A period cut in two by a fractional latency shares its rk4 substeps between the parts in
+  // proportion to their lengths (each part at least one step), so the step length stays about the
+  // period's: with one substep each part takes one.
+  const int substeps = ex.sim.integrator.substeps;
+  int first_part_steps = 1, second_part_steps = 1;
+  if (loop && transport->split() > 0 && substeps > 1) {
+    first_part_steps = std::clamp(static_cast<int>(std::lround(substeps * transport->split() / ref.dt)), 1, substeps - 1);
+    second_part_steps = substeps - first_part_steps;
+  }
   // The controller's M and C dq + G belong to the plant's state only when it reads that state.
   const bool reuse_terms = px.plant_is_controller_model && (!loop || loop->exact_sensor());
   ControlInput in;
@@ -168,8 +178,14 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
         return m ? plant.advance(a, b, held + tau_d, q, dq, *m, *c) : plant.advance(a, b, held + tau_d, q, dq);
       };
       const double split = transport->split();
-      advanced = split > 0 ? part(t, t + split, transport->older(), true) && part(t + split, t1, transport->newer(), false)
-                           : part(t, t1, transport->newer(), true);
+      if (split > 0) {
+        plant.set_substeps(first_part_steps);
+        advanced = part(t, t + split, transport->older(), true);
+        plant.set_substeps(second_part_steps);
+        advanced = advanced && part(t + split, t1, transport->newer(), false);
+      } else {
+        advanced = part(t, t1, transport->newer(), true);
+      }
     }
     if (!advanced) {
       res.status = RunStatus::failed;

@@ -42,8 +42,9 @@ struct Chattering {
   double torque_variation_total = 0;     ///< sum over joints
   Vec6 hf_power_share = Vec6::Zero();    ///< share of (mean-removed) torque power above the cutoff
   double hf_power_share_total = 0;       ///< same, powers summed over joints
-  /// Averaged power of the chattering: the mean square over the run of the torque's part above
-  /// the cutoff [N^2 m^2] (docs/METRICS.md, after Perez-Ventura & Fridman's AP criterion)
+  /// Averaged power of the chattering: the mean square over the steady window (t >= steady_after)
+  /// of the torque's part above the cutoff [N^2 m^2] (docs/METRICS.md, after Perez-Ventura and
+  /// Fridman's AP criterion)
   Vec6 averaged_power = Vec6::Zero();
   double averaged_power_total = 0;       ///< sum over joints
 
@@ -58,8 +59,9 @@ struct Chattering {
     a("averaged_power_total", s.averaged_power_total);
   }
 };
-/// The chattering measures of `tau` sampled every `dt` [s] (at least one sample).
-Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz);
+/// The chattering measures of `tau` sampled every `dt` [s] (at least one sample); the averaged
+/// power over the samples from `steady_from` on (all of them when that is 0 or past the end).
+Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz, std::size_t steady_from = 0);
 void read_value(const nlohmann::json& v, const Where& at, Chattering& out);
 
 struct Metrics {

@@ -79,6 +79,9 @@ class Plant {
   /// `M`, `nle` (or null) as in advance.
   virtual bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q,
                                 Vec6& dq, Vec6& tau_a, const Mat6* M, const Vec6* nle) = 0;
+  /// rk4 steps of the following advances (ours; an engine with its own step ignores it): a period
+  /// cut in two parts (a fractional latency) shares the period's substeps between them.
+  virtual void set_substeps(int /*substeps*/) {}
   virtual const std::string& error() const = 0;
   /// Evaluations of the right-hand side (ours) or MuJoCo steps (mj_step calls) so far.
   virtual long rhs_evaluations() const = 0;
@@ -107,6 +110,7 @@ class PlantIntegrator final : public Plant {
                const Vec6& nle) override;
   bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q, Vec6& dq,
                         Vec6& tau_a, const Mat6* M, const Vec6* nle) override;
+  void set_substeps(int substeps) override;
   const std::string& error() const override { return error_; }
   long rhs_evaluations() const override;
   long restarts() const;  ///< ARKStepReset calls so far (rk4: 1 per run; adaptive: 1 per interval)
