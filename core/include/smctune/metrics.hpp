@@ -146,7 +146,8 @@ double chattering_value(const Metrics& metrics, ChatteringMeasure measure);
 /// Computes every metric; all results are finite for any finite trace (an empty trace gives zeros).
 /// `torque_limit` [N m], >= 0 (+inf: no limit). A trace whose vectors differ in length from `t`, a
 /// non-finite sample, dt <= 0 or a negative limit throw std::invalid_argument (a caller's bug); bad
-/// options throw InputError. Allocates only the FFT buffers, once per call.
+/// options throw InputError. Allocates only the FFT buffers, once per spectrum (two: the run, and
+/// the steady window of the averaged power).
 Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const MetricOptions& options);
 
 /// Length of the FFT used for hf_power_share of an N-sample trace: the smallest M >= N of the form
