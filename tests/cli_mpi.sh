@@ -27,8 +27,12 @@ cat > tiny.json <<'JOB'
  "pipeline": [{"algorithm": "gn_esch", "max_evaluations": 12, "seed": 1}, {"algorithm": "ln_bobyqa", "max_evaluations": 8}],
  "threads": 1, "checkpoint_every": 5}
 JOB
+# the second block runs the real loop (ur-e-series: latency, sensor noise, actuator lag), whose
+# results carry the applied torque's chattering as an optional part
 cat > set.json <<'SET'
 {"name": "tinyset", "scenarios": [{"sample": {"count": 7, "seed": 9, "experiment": "circle-disturbed", "duration": 0.3,
+   "steady_after": 0.1, "payload_mass": {"distribution": "uniform", "min": 0, "max": 1}, "disturbance_seeds": true}},
+  {"sample": {"count": 3, "seed": 5, "experiment": "circle-disturbed-ur-e-series", "duration": 0.3,
    "steady_after": 0.1, "payload_mass": {"distribution": "uniform", "min": 0, "max": 1}, "disturbance_seeds": true}}]}
 SET
 # what describes the run, not its result: timings, thread and rank counts, provenance

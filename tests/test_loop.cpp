@@ -336,6 +336,40 @@ TEST(Loop, MujocoRunsTheSameLoopAndAgreesWithOursWithoutSensorNoise) {
   EXPECT_THROW(PreparedExperiment(m, "test"), InputError);
 }
 
+TEST(Loop, WithSensorNoiseTheEnginesAgreeOverNoiseSeeds) {
+  // the whole ur-e-series profile: a reading can round differently on the two engines, so single
+  // runs part; over 8 noise seeds the mean tool RMS error and the mean applied averaged power
+  // agree within 3 standard errors of the difference (plus 0.1 % for the engines' own difference)
+  const int n = 8;
+  std::vector<double> rms[2], ap[2];
+  for (int engine = 0; engine < 2; ++engine)
+    for (int seed = 1; seed <= n; ++seed) {
+      Experiment e = load_experiment("circle-uniform-ur-e-series");
+      e.reference.duration = 1.0;
+      e.sim.metrics.steady_after = 0.5;
+      e.loop->noise_seed = static_cast<std::uint64_t>(seed);
+      if (engine == 1) {
+        e.plant.engine = PlantEngine::mujoco;
+        e.plant.mujoco.timestep = 5e-4;
+      }
+      Trace tr;
+      const SimResult r = run(e, paper_gains("smc-ierl"), tr);
+      ASSERT_EQ(r.status, RunStatus::completed) << engine << " " << seed;
+      rms[engine].push_back(r.metrics.tool_rms);
+      ap[engine].push_back(r.metrics.applied->averaged_power_total);
+    }
+  for (const auto* v : {&rms, &ap}) {
+    double mean[2] = {0, 0}, var[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+      for (double x : (*v)[k]) mean[k] += x / n;
+      for (double x : (*v)[k]) var[k] += (x - mean[k]) * (x - mean[k]) / (n - 1);
+    }
+    EXPECT_LE(std::abs(mean[0] - mean[1]), 3 * std::sqrt((var[0] + var[1]) / n) + 1e-3 * mean[0])
+        << mean[0] << " " << mean[1];
+    EXPECT_GT(var[0], 0);  // the seeds do change the runs
+  }
+}
+
 TEST(Loop, AveragedPowerIsTheMeanSquareAboveTheCutoff) {
   // 0.5 N m at 100 Hz on joint 1 and 2 N m at 5 Hz on joint 2, 10,000 samples at 1 kHz (whole
   // periods of both, no padding): 0.125 N^2 m^2 above a 15 Hz cutoff, nothing from joint 2
