@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <omp.h>
@@ -75,7 +76,13 @@ std::string points_csv(const json& result) {
 /// The overlay of every controller's front (tracking against chattering, log axes), the paper-gains
 /// points (open when infeasible) and the marks. Controller names are the toolkit's own; labels
 /// come from the data file, never from the script.
-std::string figure_script(const std::string& name, const json& result) {
+std::string figure_script(const std::string& name, const json& result, std::optional<ChatteringMeasure> measure) {
+  const char* chattering = "chattering: mean torque variation [N m/s]";
+  if (measure == ChatteringMeasure::averaged_power) chattering = "chattering: mean averaged power [N^2 m^2]";
+  if (measure == ChatteringMeasure::applied_torque_variation)
+    chattering = "chattering: mean torque variation of the applied torque [N m/s]";
+  if (measure == ChatteringMeasure::applied_averaged_power)
+    chattering = "chattering: mean averaged power of the applied torque [N^2 m^2]";
   std::ostringstream os;
   os << "# Pareto fronts: tracking against chattering. Run from this folder: gnuplot " << name << ".gp\n"
      << "set terminal pngcairo size 1400,900 font 'sans,11'\n"
@@ -85,7 +92,7 @@ std::string figure_script(const std::string& name, const json& result) {
      << "set grid\n"
      << "set key outside right noenhanced\n"
      << "set xlabel 'tracking: mean tool RMS error over the scenarios [mm]'\n"
-     << "set ylabel 'chattering: mean torque variation [N m/s]'\n"
+     << "set ylabel '" << chattering << "'\n"
      << "set title 'Pareto fronts of feasible points; paper gains (squares) and marked gains (triangles) evaluated on the same scenarios'\n"
      << "plot ";
   bool first = true;
@@ -242,7 +249,7 @@ int run_pareto(const ParetoArgs& args) {
   files.add(result_file, dump_json(result, result_file) + "\n");
   files.add(front_file, front_csv(result));
   files.add(points_file, points_csv(result));
-  files.add(script_file, figure_script(job.name, result));
+  files.add(script_file, figure_script(job.name, result, job.chattering_measure));
   files.commit();
   if (!interrupted && is_root_rank()) fs::remove(checkpoint_file);
   std::string figure = "figure skipped (--no-figures)";

@@ -245,3 +245,36 @@ TEST(RobustnessStatistics, PercentilesWilsonAndBootstrapHaveTheirTextbookValues)
   const double half = (a.second - a.first) / 2, expected = 1.96 * std::sqrt(1.0 / 12 / 400);  // U(0,1) sd / sqrt(n)
   EXPECT_NEAR(half, expected, 0.15 * expected);
 }
+
+TEST(Sample, ABlockTakesALoopProfileThatEveryScenarioRunsAndTheRecordKeeps) {
+  json b = block();
+  b["count"] = 3;
+  b["duration"] = 0.2;
+  b["steady_after"] = 0.1;
+  b["loop"] = {{"latency", 2e-3}, {"encoder_bits", 16}};
+  const std::vector<ScenarioSpec> s = expand(b);
+  ASSERT_EQ(s.size(), 3u);
+  for (const ScenarioSpec& sc : s) {
+    ASSERT_TRUE(sc.loop);
+    EXPECT_EQ(sc.loop->latency, 2e-3);
+  }
+  const json doc = {{"scenarios", scenario_list_json(s)}};
+  const std::vector<ScenarioSpec> again = scenario_list_from_json(JsonReader(doc, "result.json"), "scenarios", true);
+  ASSERT_TRUE(again[2].loop);
+  EXPECT_EQ(again[2].loop->encoder_bits, 16);
+  // the runs use it: measured columns, and a latency the ideal loop does not have
+  const ScenarioSet set(s, CostWeights{}, Aggregation::mean, "set.json", 1);
+  const CostBreakdown c = set.evaluate(paper_gains("ctc"));
+  for (const ScenarioCost& sc : c.scenarios) EXPECT_TRUE(sc.metrics.applied) << sc.label;
+  // and a bad profile in a block names its field
+  b["loop"] = {{"latency", -1}};
+  const std::string msg = [&] {
+    try {
+      expand(b);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  EXPECT_NE(msg.find("loop.latency: must be in [0, 0.1]"), std::string::npos) << msg;
+}

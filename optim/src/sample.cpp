@@ -137,10 +137,10 @@ SampleSpec sample_spec_from_json(const json& node, const Where& at) {
   const JsonReader r(node, at);
   r.allow_keys({"count", "seed", "experiment", "duration", "steady_after", "disturbance", "plant", "mass_scale",
                 "payload_mass", "payload_com", "armature", "viscous_friction", "coulomb_friction",
-                "initial_error", "disturbance_seeds", "noise_seeds", "engines"});
+                "initial_error", "disturbance_seeds", "noise_seeds", "engines", "loop"});
   SampleSpec s;
   json base = json::object();
-  for (const char* key : {"experiment", "duration", "steady_after", "disturbance", "plant"})
+  for (const char* key : {"experiment", "duration", "steady_after", "disturbance", "plant", "loop"})
     if (r.has(key)) base[key] = r.node().at(key);
   if (!r.has("experiment")) r.get_string("experiment");  // throws "is required"
   s.base = read_config(base, at, ScenarioSpec{});
@@ -166,7 +166,7 @@ SampleSpec sample_spec_from_json(const json& node, const Where& at) {
 }
 
 json to_json(const SampleSpec& s) {
-  json j = to_json_fields(s.base);  // experiment (inline), duration, steady_after, disturbance, plant
+  json j = to_json_fields(s.base);  // experiment (inline), duration, steady_after, disturbance, plant, loop
   j["count"] = s.count;
   j["seed"] = s.seed;
   if (s.mass_scale) j["mass_scale"] = to_json(*s.mass_scale);

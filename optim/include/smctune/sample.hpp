@@ -35,7 +35,7 @@ struct SampleDistribution {
 
 /// A "sample" block. Every distribution is optional; an absent one keeps the base scenario's value.
 struct SampleSpec {
-  ScenarioSpec base;  ///< experiment (resolved), duration, steady_after, disturbance, plant
+  ScenarioSpec base;  ///< experiment (resolved), duration, steady_after, disturbance, plant, loop
   std::size_t count = 0;      ///< in [1, 100000]
   std::uint64_t seed = 1;
   std::optional<SampleDistribution> mass_scale;        ///< [0.001, 1000]
