@@ -92,6 +92,9 @@ TEST(InnerLoop, AClosedLoopRunAllocatesNothingPerPeriod) {
   auto prepared = [](double duration) {
     Experiment e = load_experiment("circle-uniform");
     e.reference.duration = duration;
+    // no steady window: the averaged power then comes from the run's one spectrum (a window's FFT is
+    // one more per run, whose plan allocates by the factors of its length, not by the periods)
+    e.sim.metrics.steady_after = 0;
     return std::make_unique<PreparedExperiment>(e, "test");
   };
   const auto one = prepared(1.0), two = prepared(2.0);
@@ -108,6 +111,29 @@ TEST(InnerLoop, AClosedLoopRunAllocatesNothingPerPeriod) {
     const long n1 = count(*one), n2 = count(*two);
     EXPECT_EQ(n1, n2) << law->name << ": 1000 more periods, " << n2 - n1 << " more allocations";
   }
+}
+
+TEST(InnerLoop, ARealLoopRunAllocatesNothingPerPeriod) {
+  // the ur-e-series loop: sensor, transport queue (allocated when the run starts), actuator state
+  auto prepared = [](double duration) {
+    Experiment e = load_experiment("circle-uniform-ur-e-series");
+    e.reference.duration = duration;
+    e.sim.metrics.steady_after = 0;  // as above
+    e.loop->latency = 3e-3;          // a fractional latency too: two parts a period
+    return std::make_unique<PreparedExperiment>(e, "test");
+  };
+  // 1,001 and 2,001 samples of 2 ms: spectra of 1,024 and 2,048 points, whose plans allocate alike
+  const auto one = prepared(2.0), two = prepared(4.0);
+  const Gains gains = paper_gains("smc-ierl");
+  Trace trace;
+  simulate(*two, gains, trace);
+  auto count = [&](const PreparedExperiment& px) {
+    const long before = g_allocations.load();
+    EXPECT_EQ(simulate(px, gains, trace).status, RunStatus::completed);
+    return g_allocations.load() - before;
+  };
+  const long n1 = count(*one), n2 = count(*two);
+  EXPECT_EQ(n1, n2) << "1000 more periods, " << n2 - n1 << " more allocations";
 }
 
 // The MuJoCo plant: MuJoCo's own allocations (mju_malloc, counted through its hook) and ours, per
@@ -145,6 +171,9 @@ TEST(InnerLoop, TheMujocoPlantAllocatesNothingPerPeriod) {
     auto prepared = [](double duration) {
       Experiment e = load_experiment("circle-uniform-mujoco");
       e.reference.duration = duration;
+      // no steady window: the averaged power then comes from the run's one spectrum (a window's FFT is
+    // one more per run, whose plan allocates by the factors of its length, not by the periods)
+    e.sim.metrics.steady_after = 0;
       return std::make_unique<PreparedExperiment>(e, "test");
     };
     const auto one = prepared(1.0), two = prepared(2.0);
