@@ -27,7 +27,9 @@ inline constexpr long kMaxMujocoStepsPerPeriod = 100000;
 /// (limited="false"), the payload as a massive point ("payload" body without a joint, fixed to
 /// link 6), gravity from the set, visual geoms that never collide (contype = conaffinity = 0), a
 /// site "tool" at the flange origin (frame 6), and a motor per joint (ctrlrange = torque limit)
-/// for MuJoCo's own tools; the plant applies its torque as qfrc_applied and leaves them at 0.
+/// for MuJoCo's own tools; the plant applies its torque as qfrc_applied and leaves them at 0. With
+/// `options.actuator_time_constant` > 0 (a loop's actuator lag) the motors are first-order filter
+/// actuators instead (`general`, dyntype "filter", dynprm T_a), which the plant drives through ctrl.
 /// `options` sets <option timestep, integrator>. Numbers are written with 17 significant digits.
 std::string to_mjcf(const RobotParams& params, const MujocoOptions& options = {});
 
