@@ -103,6 +103,24 @@ printf '{"controller": "ctc", "gains": {"Kp": 60}}' > g2.json
 expect 2 '-g g2.json: a second gains file for ctc \(the first: g1.json\)' -- "$bin" compare -g g1.json -g g2.json --no-figures -o cmp-list
 [ ! -e cmp-list/compare.json ] || fail "a rejected compare wrote output"
 
+# ---- issue 18: a value nested 100,000 levels deep, in a field of every kind of input file, is a
+#      one-line error at parse time (it used to overflow the stack while the message was formatted)
+deep=$(printf '%.0s[' $(seq 100000); printf '%.0s]' $(seq 100000))
+printf '{"name": "paper", "gravity": %s}' "$deep" > deep-robot.json
+printf '{"controller": "ctc", "gains": {"Kp": %s}}' "$deep" > deep-gains.json
+experiment deep-exp.json '"deep"' ", \"description\": $deep"
+printf '{"name": "j", "threads": %s}' "$deep" > deep-job.json
+printf '{"name": "s", "scenarios": %s}' "$deep" > deep-set.json
+printf '{"name": "p", "objectives": %s}' "$deep" > deep-pareto.json
+nested='arrays and objects nested more than 64 levels deep'
+expect 2 "^smctune: error: ./deep-robot.json: gravity\\[0\\].*: $nested" -- "$bin" model --params ./deep-robot.json
+expect 2 "^smctune: error: deep-gains.json: gains.Kp\\[0\\].*: $nested" -- "$bin" simulate -g deep-gains.json -e ok.json -o sim-deep
+expect 2 "^smctune: error: deep-exp.json: description\\[0\\].*: $nested" -- "$bin" simulate -e deep-exp.json -o sim-deep
+expect 2 "^smctune: error: deep-job.json: threads\\[0\\].*: $nested" -- "$bin" optimise deep-job.json -o opt-deep
+expect 2 "^smctune: error: ./deep-set.json: scenarios\\[0\\].*: $nested" -- "$bin" robustness -g ctc --set ./deep-set.json -o rob-deep
+expect 2 "^smctune: error: deep-pareto.json: objectives\\[0\\].*: $nested" -- "$bin" pareto deep-pareto.json -o par-deep
+expect 2 "^smctune: error: deep-job.json: threads" -- "$bin" verify deep-job.json
+
 # ---- outputs that cannot be written leave the folder as it was ----------------------------------
 mkdir -p cmp-blocked/compare.json
 expect 2 'compare.json: is a folder' -- "$bin" compare -e ok.json --no-figures -o cmp-blocked

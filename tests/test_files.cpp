@@ -71,6 +71,45 @@ TEST(Json, ParsedDocumentsEqualNlohmannsOwn) {
   EXPECT_EQ(parse_json(text, "t"), nlohmann::json::parse(text));
 }
 
+// Issue 18: a value nested 100,000 levels deep parsed, then the recursive formatting of its error
+// message overflowed the stack. The parser now stops at kMaxJsonDepth levels, naming the field.
+TEST(Json, ValuesNestedDeeperThanTheLimitAreRejectedWhileParsing) {
+  const auto nested = [](std::size_t depth, const std::string& open, const std::string& close) {
+    std::string s = "{\"links\": [{\"mass\": ";
+    for (std::size_t i = 0; i < depth; ++i) s += open;
+    for (std::size_t i = 0; i < depth; ++i) s += close;
+    return s + "}]}";
+  };
+  // the document's own three levels, then the value's: exactly the limit is fine
+  EXPECT_NO_THROW(parse_json(nested(kMaxJsonDepth - 3, "[", "]"), "ok.json"));
+  const std::string one_more = error_of([&] { parse_json(nested(kMaxJsonDepth - 2, "[", "]"), "r.json"); });
+  EXPECT_EQ(one_more.rfind("r.json: links[0].mass[0]", 0), 0u) << one_more;
+  EXPECT_NE(one_more.find(": arrays and objects nested more than 64 levels deep"), std::string::npos) << one_more;
+  for (const auto& [open, close] : {std::pair<std::string, std::string>{"[", "]"}, {"{\"k\": ", "}"}}) {
+    const std::string deep = error_of([&] { parse_json(nested(100000, open, close), "deep.json"); });
+    EXPECT_EQ(deep.rfind("deep.json: links[0].mass", 0), 0u) << deep.substr(0, 200);
+    EXPECT_LT(deep.size(), 200u) << deep.substr(0, 200);
+  }
+}
+
+// Messages show at most 60 characters of a value, and get there without writing the whole value:
+// a value built in memory (not parsed) nested a million levels deep, or a string of 10 MB.
+TEST(Json, FormattingAValueForAMessageIsBoundedInLengthAndDepth) {
+  nlohmann::json deep = nlohmann::json::array();
+  nlohmann::json* inner = &deep;
+  for (int i = 0; i < 1000000; ++i) {
+    inner->push_back(nlohmann::json::array());
+    inner = &inner->back();
+  }
+  EXPECT_EQ(format_json(deep), std::string(57, '[') + "...");
+  EXPECT_EQ(format_json(std::string(10000000, 'x')), "\"" + std::string(56, 'x') + "...");
+  // short values as nlohmann writes them
+  const nlohmann::json small = nlohmann::json::parse(R"({"a": [1, 2.5, "x\"y"], "b": {"c": null}})");
+  EXPECT_EQ(format_json(small), small.dump());
+  const nlohmann::json wide = nlohmann::json::parse(R"({"alpha": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23]})");
+  EXPECT_EQ(format_json(wide), wide.dump().substr(0, 57) + "...");
+}
+
 TEST(Json, OutputWithANonFiniteNumberIsRefusedNotWrittenAsNull) {
   nlohmann::json doc = {{"m", {{"x", 1.0}, {"y", {1.0, INFINITY}}}}};
   const std::string msg = error_of([&] { dump_json(doc, "out.json"); });

@@ -75,7 +75,7 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
     if (r.has(key) && base.engine != PlantEngine::mujoco)
       fail(source, r.field(key),
            "applies to engine \"mujoco\" only (ours takes simulation.integrator and substeps)",
-           r.node().at(key).dump());
+           format_json(r.node().at(key)));
   if (r.has("integrator"))
     base.mujoco.integrator =
         mujoco_integrator_from_string(r.get_string("integrator"), r.where("integrator"));
@@ -113,7 +113,7 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   if (doc.is_object() && doc.contains("controller_model") && doc.at("controller_model").is_object())
     for (const char* key : {"engine", "integrator", "timestep"})  // before the plant's own message
       if (const json& cm = doc.at("controller_model"); cm.contains(key))
-        (at / "controller_model" / key).fail(kOnlyThePlant, cm.at(key).dump());
+        (at / "controller_model" / key).fail(kOnlyThePlant, format_json(cm.at(key)));
   Experiment e;
   read_fields(doc, at, e);
   e.validate(at);

@@ -49,10 +49,45 @@ void Where::check_range(double value, double lo, double hi, bool lower_open) con
   smctune::check_range(file_, field(), value, lo, hi, lower_open);
 }
 
+namespace {
+
+/// Appends v's compact text (as dump() writes it) to `out` until `out` holds more than `limit`
+/// characters. Each level adds at least one character, so the recursion is never deeper than `limit`.
+void format_bounded(const json& v, std::string& out, std::size_t limit) {
+  if (out.size() > limit) return;
+  const auto text = [](const std::string& s, std::size_t n) {  // quoted, escaped, at most n bytes of s
+    return json(s.substr(0, n)).dump(-1, ' ', false, json::error_handler_t::replace);
+  };
+  if (v.is_object()) {
+    out += '{';
+    bool first = true;
+    for (auto it = v.begin(); it != v.end() && out.size() <= limit; ++it) {
+      out += (first ? "" : ",") + text(it.key(), limit) + ":";
+      first = false;
+      format_bounded(it.value(), out, limit);
+    }
+    out += '}';
+  } else if (v.is_array()) {
+    out += '[';
+    for (std::size_t i = 0; i < v.size() && out.size() <= limit; ++i) {
+      if (i) out += ',';
+      format_bounded(v[i], out, limit);
+    }
+    out += ']';
+  } else if (v.is_string()) {
+    out += text(v.get_ref<const std::string&>(), limit);
+  } else {
+    out += v.dump();  // a number, true, false, null: short
+  }
+}
+
+}  // namespace
+
 std::string format_json(const json& v) {
-  std::string s = v.dump();
-  if (s.size() > 60) s = s.substr(0, 57) + "...";
-  return s;
+  constexpr std::size_t kShown = 60;
+  std::string s;
+  format_bounded(v, s, kShown);
+  return s.size() <= kShown ? s : s.substr(0, kShown - 3) + "...";
 }
 
 
@@ -99,6 +134,7 @@ class StrictBuilder final : public json::json_sax_t {
   bool string(string_t& v) override { return add(json(v)); }
   bool binary(binary_t&) override { return add(json()); }  // never produced by JSON text
   bool start_object(std::size_t) override {
+    check_depth();
     json* p = insert(json::object());
     frames_.push_back({p, std::string(), false});
     return true;
@@ -115,6 +151,7 @@ class StrictBuilder final : public json::json_sax_t {
   }
   bool end_object() override { return end_container(); }
   bool start_array(std::size_t) override {
+    check_depth();
     json* p = insert(json::array());
     frames_.push_back({p, std::string(), false});
     return true;
@@ -140,6 +177,17 @@ class StrictBuilder final : public json::json_sax_t {
     std::size_t depth;  // frames_.size() when the key was read
     std::string field, first;
   };
+
+  /// Before a container opens: kMaxJsonDepth levels at most (a deeper value would overflow the
+  /// stack of every recursive use of the document, the error message's own formatting included).
+  void check_depth() const {
+    if (frames_.size() < kMaxJsonDepth) return;
+    std::string field = path_in_progress();
+    if (field.size() > 80) field = field.substr(0, 77) + "...";
+    throw InputError(source_ + ": " + (field.empty() ? "(top level)" : field) +
+                     ": arrays and objects nested more than " + std::to_string(kMaxJsonDepth) +
+                     " levels deep (got a deeper value)");
+  }
 
   std::string location(std::size_t position) const {
     std::size_t line = 1, column = 1;

@@ -109,7 +109,7 @@ Gains gains_from_json(const json& doc, const std::string& source) {
     if (law.index(item.key()) < 0) {
       std::string list;
       for (const GainSpec& s : law.gains) list += (list.empty() ? "" : ", ") + std::string(s.key);
-      fail(source, k.field(item.key()), "unknown key (allowed: " + list + ")", item.value().dump());
+      fail(source, k.field(item.key()), "unknown key (allowed: " + list + ")", format_json(item.value()));
     }
   for (const GainSpec& s : law.gains) {
     if (!k.has(s.key)) continue;

@@ -120,7 +120,7 @@ CostSpec cost_spec_from_json(const json& node, const Where& at) {
   if (r.has("aggregation")) read_value(r.node().at("aggregation"), r.where("aggregation"), c.aggregation);
   if (r.has("cvar_alpha")) {
     if (c.aggregation != Aggregation::cvar)
-      fail(source, r.field("cvar_alpha"), "applies to \"aggregation\": \"cvar\" only", r.node().at("cvar_alpha").dump());
+      fail(source, r.field("cvar_alpha"), "applies to \"aggregation\": \"cvar\" only", format_json(r.node().at("cvar_alpha")));
     c.weights.cvar_alpha = r.get_number("cvar_alpha");
     check_range(source, r.field("cvar_alpha"), c.weights.cvar_alpha, 0, 1, true);
   }

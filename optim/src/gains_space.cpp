@@ -110,7 +110,7 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
     const json& a = r.array(key);
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string f = r.field(key) + "[" + std::to_string(i) + "]";
-      if (!a[i].is_string()) fail(source, f, "must be a gain name", a[i].dump());
+      if (!a[i].is_string()) fail(source, f, "must be a gain name", format_json(a[i]));
       const std::string name = a[i].get<std::string>();
       known(name, f);
       if (std::find(out.begin(), out.end(), name) != out.end()) fail(source, f, "is listed twice", "\"" + name + "\"");

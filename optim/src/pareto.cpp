@@ -49,13 +49,13 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
 
   std::vector<const LawDescriptor*> kinds;
   const json& ctrl = r.array("controllers");
-  if (ctrl.empty() || ctrl.size() > 3) fail(source, "controllers", "must list 1 to 3 controllers", ctrl.dump());
+  if (ctrl.empty() || ctrl.size() > 3) fail(source, "controllers", "must list 1 to 3 controllers", format_json(ctrl));
   for (std::size_t i = 0; i < ctrl.size(); ++i) {
     const std::string f = "controllers[" + std::to_string(i) + "]";
-    if (!ctrl[i].is_string()) fail(source, f, "must be a controller name", ctrl[i].dump());
+    if (!ctrl[i].is_string()) fail(source, f, "must be a controller name", format_json(ctrl[i]));
     const LawDescriptor* k = &find_law(ctrl[i].get<std::string>(), Where(source, f));
     if (std::find(kinds.begin(), kinds.end(), k) != kinds.end())
-      fail(source, f, "is listed twice", ctrl[i].dump());
+      fail(source, f, "is listed twice", format_json(ctrl[i]));
     kinds.push_back(k);
   }
   const json no_spaces = json::object();
@@ -63,7 +63,7 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   for (const auto& item : spaces.node().items()) {
     bool listed = false;
     for (const LawDescriptor* k : kinds) listed = listed || item.key() == k->name;
-    if (!listed) fail(source, spaces.field(item.key()), "is not one of the job's controllers", item.value().dump());
+    if (!listed) fail(source, spaces.field(item.key()), "is not one of the job's controllers", format_json(item.value()));
   }
   for (const LawDescriptor* k : kinds) {
     const char* key = k->name;
@@ -80,14 +80,14 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
 
   if (r.has("objectives")) {
     const json& a = r.array("objectives");
-    if (a.size() < 2 || a.size() > 3) fail(source, "objectives", "must list 2 or 3 objectives", a.dump());
+    if (a.size() < 2 || a.size() > 3) fail(source, "objectives", "must list 2 or 3 objectives", format_json(a));
     j.objectives.clear();
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string f = "objectives[" + std::to_string(i) + "]";
-      if (!a[i].is_string()) fail(source, f, "must be an objective name", a[i].dump());
+      if (!a[i].is_string()) fail(source, f, "must be an objective name", format_json(a[i]));
       const Criterion c = enum_from_string<Criterion>(a[i].get<std::string>(), Where(source, f));
       if (std::find(j.objectives.begin(), j.objectives.end(), c) != j.objectives.end())
-        fail(source, f, "is listed twice", a[i].dump());
+        fail(source, f, "is listed twice", format_json(a[i]));
       j.objectives.push_back(c);
     }
   }
@@ -102,7 +102,7 @@ ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
   for (const auto& item : ref.node().items())
     if (std::find_if(j.objectives.begin(), j.objectives.end(),
                      [&](Criterion c) { return item.key() == to_string(c); }) == j.objectives.end())
-      fail(source, ref.field(item.key()), "is not one of the job's objectives", item.value().dump());
+      fail(source, ref.field(item.key()), "is not one of the job's objectives", format_json(item.value()));
 
   if (r.has("constraints")) j.constraints = read_config(r.node().at("constraints"), r.where("constraints"), j.constraints);
   if (r.has("search")) j.search = read_config(r.node().at("search"), r.where("search"), j.search);
@@ -220,7 +220,7 @@ std::vector<std::vector<double>> rows_from_json(const JsonReader& r, const char*
   const json& a = r.array(key);
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string f = r.field(key) + "[" + std::to_string(i) + "]";
-    if (!a[i].is_array()) fail(r.source(), f, "must be an array of numbers", a[i].dump());
+    if (!a[i].is_array()) fail(r.source(), f, "must be an array of numbers", format_json(a[i]));
     std::vector<double> row;
     for (std::size_t k = 0; k < a[i].size(); ++k) {
       const double v = r.number_at(a[i][k], f + "[" + std::to_string(k) + "]");
@@ -260,7 +260,7 @@ ParetoCheckpoint pareto_checkpoint_from_json(const json& node, const std::string
     one.evaluations = static_cast<long>(f.get_integer_in("evaluations", 0, 0, 1000000000000LL));
     for (const json& e : f.array("eps")) one.eps.push_back(f.number_at(e, f.field("eps")));
     for (const json& e : f.array("eps_evaluations")) {
-      if (!e.is_number_integer() || e.get<long long>() < 0) fail(source, f.field("eps_evaluations"), "must be counts", e.dump());
+      if (!e.is_number_integer() || e.get<long long>() < 0) fail(source, f.field("eps_evaluations"), "must be counts", format_json(e));
       one.eps_evaluations.push_back(e.get<long>());
     }
     one.eps_u = rows_from_json(f, "eps_u", true);

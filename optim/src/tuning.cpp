@@ -57,7 +57,7 @@ JobConfig job_from_json(const json& doc, const std::string& source) {
   if (r.has("seeds")) {
     const json& a = r.array("seeds");
     if (a.empty() || a.size() > kMaxSeeds)
-      fail(source, "seeds", "must list 1 to " + std::to_string(kMaxSeeds) + " seeds", a.dump());
+      fail(source, "seeds", "must list 1 to " + std::to_string(kMaxSeeds) + " seeds", format_json(a));
     for (std::size_t i = 0; i < a.size(); ++i) {
       const Where at = r.where("seeds")[i];
       const std::uint64_t seed = read_unsigned(a[i], at);

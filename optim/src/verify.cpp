@@ -30,10 +30,7 @@ bool same_type(const json& a, const json& b) {
   return (a.is_number() && b.is_number()) || a.type() == b.type();
 }
 
-std::string shown(const json& v) {
-  std::string s = v.dump();
-  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
-}
+std::string shown(const json& v) { return format_json(v); }
 
 /// Physical parameter values recorded as {"name": value} in the space's order; exactly its names.
 Eigen::VectorXd parameters_from_json(const JsonReader& r, const GainsSpace& space) {

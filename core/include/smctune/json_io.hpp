@@ -43,7 +43,8 @@ void check_range(const std::string& source, const std::string& field, double val
 
 /// A value for messages: 10 significant digits ("0.1", "1e+309").
 std::string format_value(double v);
-/// A JSON value for messages: its text, cut to 60 characters.
+/// A JSON value for messages: its text, cut to 60 characters. It stops writing there, so any value
+/// (a string of megabytes, an array nested a million levels deep) costs a few dozen steps.
 std::string format_json(const nlohmann::json& v);
 /// Values for error messages: "[1, 2, 3]" and "[[..], [..], [..]]" (10 significant digits).
 std::string format_values(const Eigen::Ref<const Eigen::VectorXd>& v);
@@ -53,9 +54,15 @@ std::string format_matrix(const Eigen::Ref<const Eigen::MatrixXd>& m);
 nlohmann::json vec_json(const Eigen::Ref<const Eigen::VectorXd>& v);
 nlohmann::json mat_json(const Eigen::Ref<const Eigen::MatrixXd>& m);
 
-/// Parses JSON text strictly: a syntax error, a number beyond double (1e309) or a key repeated in
-/// one object is an InputError "<source>:<line>:<column>: <field>: ..." naming the field (and, for a
-/// repeated key, both values).
+/// How deeply arrays and objects may nest in a user file. The deepest file the toolkit writes (a
+/// Pareto result with its job) nests 7 levels; every recursive use of a parsed value (dump(),
+/// equality, the readers) then stays far from the stack's limit.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+/// Parses JSON text strictly: a syntax error, a number beyond double (1e309), a key repeated in
+/// one object or arrays and objects nested more than kMaxJsonDepth levels is an InputError
+/// "<source>:<line>:<column>: <field>: ..." naming the field (and, for a repeated key, both values;
+/// for nesting, "<source>: <field>: ...").
 nlohmann::json parse_json(const std::string& text, const std::string& source);
 /// Reads (files.hpp: regular files only) and parses a file as parse_json does.
 nlohmann::json read_json_file(const std::string& path);
