@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -20,6 +21,18 @@ namespace {
 std::string version_text() {
   return std::string("smctune ") + smctune::kVersion + " (commit " + smctune::git_commit() +
          ", Eigen " + smctune::kEigenVersion + ")";
+}
+
+/// A value-taking option given an empty value (`--seeds ''`, `model --q ''`) would silently mean
+/// its default: an InputError naming the option instead, for every option of every command.
+void reject_empty_values(const CLI::App& app) {
+  std::vector<const CLI::App*> apps{&app};
+  for (const CLI::App* sub : app.get_subcommands()) apps.push_back(sub);
+  for (const CLI::App* a : apps)
+    for (const CLI::Option* opt : a->get_options())
+      if (opt->get_expected_min() > 0)
+        for (const std::string& v : opt->results())
+          if (v.empty()) throw smctune::InputError(opt->get_name() + ": must not be empty (got \"\")");
 }
 
 }  // namespace
@@ -200,6 +213,7 @@ int main(int argc, char** argv) {
     return code;
   };
   try {
+    reject_empty_values(app);
     if (app.got_subcommand(sim_cmd)) return run_simulate(sim_args);
     if (app.got_subcommand(cmp_cmd)) return run_compare(cmp_args);
     if (app.got_subcommand(model_cmd)) return run_model(model_args);

@@ -108,12 +108,15 @@ std::vector<std::uint64_t> parse_seeds(const std::string& text) {
     const std::size_t dash = item.find('-');
     const std::uint64_t a = number(item.substr(0, dash));
     const std::uint64_t b = dash == std::string::npos ? a : number(item.substr(dash + 1));
-    if (b < a || b - a >= kMaxSeeds) throw InputError("--seeds: bad range \"" + item + "\"");
+    if (b < a) throw InputError("--seeds: bad range \"" + item + "\" (the end is below the start)");
+    if (b - a >= kMaxSeeds)
+      throw InputError("--seeds: the range \"" + item + "\" has more than " + std::to_string(kMaxSeeds) + " seeds");
     for (std::uint64_t s = a; s <= b; ++s) {
       if (std::find(seeds.begin(), seeds.end(), s) != seeds.end())
         throw InputError("--seeds: seed " + std::to_string(s) + " is listed twice");
       seeds.push_back(s);
-      if (seeds.size() > kMaxSeeds) throw InputError("--seeds: more than 1000 seeds");
+      if (seeds.size() > kMaxSeeds)
+        throw InputError("--seeds: more than " + std::to_string(kMaxSeeds) + " seeds in \"" + text + "\"");
     }
   }
   return seeds;

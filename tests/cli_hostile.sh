@@ -121,6 +121,16 @@ expect 2 "^smctune: error: ./deep-set.json: scenarios\\[0\\].*: $nested" -- "$bi
 expect 2 "^smctune: error: deep-pareto.json: objectives\\[0\\].*: $nested" -- "$bin" pareto deep-pareto.json -o par-deep
 expect 2 "^smctune: error: deep-job.json: threads" -- "$bin" verify deep-job.json
 
+# ---- issue 18: an empty flag value never means the default; at most 100 seeds ------------------
+expect 2 '^smctune: error: --seeds: must not be empty \(got ""\)$' -- "$bin" optimise quick --seeds '' -o opt-w
+expect 2 '^smctune: error: --q: must not be empty \(got ""\)$' -- "$bin" model --q ''
+expect 2 '^smctune: error: --q' -- "$bin" model --q=
+expect 2 '^smctune: error: --rel-tol: must not be empty' -- "$bin" verify w.json --rel-tol ''
+expect 2 '^smctune: error: --out: must not be empty' -- "$bin" simulate -e ok.json -o ''
+expect 2 '^smctune: error: --seeds: the range "1-101" has more than 100 seeds$' -- "$bin" optimise quick --seeds 1-101 -o opt-w
+expect 2 '^smctune: error: --seeds: more than 100 seeds in "1-60,61-120"$' -- "$bin" optimise quick --seeds 1-60,61-120 -o opt-w
+[ -z "$(ls -A opt-w 2>/dev/null)" ] || fail "a refused optimise wrote into opt-w: $(ls -A opt-w)"
+
 # ---- outputs that cannot be written leave the folder as it was ----------------------------------
 mkdir -p cmp-blocked/compare.json
 expect 2 'compare.json: is a folder' -- "$bin" compare -e ok.json --no-figures -o cmp-blocked

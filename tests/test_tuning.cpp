@@ -304,6 +304,12 @@ TEST(JobFile, RejectionsNameTheField) {
       {[](json& d) { d["space"]["bounds"] = {{"K1", {{"lower", 1}, {"upper", 1.5}}}}; }, "start value of K1"},
       {[](json& d) { d["cost"]["aggregation"] = "worst"; }, "pipeline[1].algorithm"},
       {[](json& d) { d["controller"] = "pid"; }, "controller"},
+      // a seed study has 1 to 100 seeds (docs/TUNING.md)
+      {[](json& d) {
+         d["seeds"] = json::array();
+         for (int s = 1; s <= 101; ++s) d["seeds"].push_back(s);
+       },
+       "job.json: seeds: must list 1 to 100 seeds (got [1,2,3"},
   };
   for (const auto& [edit, field] : cases) {
     std::string msg = job_error(edit);

@@ -15,7 +15,8 @@
 
 namespace smctune {
 
-inline constexpr std::size_t kMaxSeeds = 1000;
+/// A seed study runs 1 to kMaxSeeds seeds (a job's "seeds", `optimise --seeds`; docs/TUNING.md).
+inline constexpr std::size_t kMaxSeeds = 100;
 
 struct JobConfig {
   std::string source = "job";  ///< the job file, named in messages
