@@ -304,6 +304,11 @@ TEST(JobFile, RejectionsNameTheField) {
       {[](json& d) { d["space"]["bounds"] = {{"K1", {{"lower", 1}, {"upper", 1.5}}}}; }, "start value of K1"},
       {[](json& d) { d["cost"]["aggregation"] = "worst"; }, "pipeline[1].algorithm"},
       {[](json& d) { d["controller"] = "pid"; }, "controller"},
+      // bounds are checked whether or not the gain is tuned (k_over_l is not)
+      {[](json& d) { d["space"]["bounds"] = {{"k_over_l", {{"lower", 5}, {"upper", 1}}}}; },
+       "job.json: space.bounds.k_over_l.lower: must be below upper (1) (got 5)"},
+      {[](json& d) { d["space"]["bounds"] = {{"k_over_l", {{"lower", 0}, {"scale", "log"}}}}; },
+       "space.bounds.k_over_l.lower: must be > 0 on a log scale"},
       // a seed study has 1 to 100 seeds (docs/TUNING.md)
       {[](json& d) {
          d["seeds"] = json::array();

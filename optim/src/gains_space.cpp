@@ -131,10 +131,12 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
       if (g.tuned) tune.push_back(g.key);
   }
   std::vector<Parameter> bounds = defaults;
+  std::vector<std::string> given;  // gains the file gives bounds for, tuned or not
   if (r.has("bounds")) {
     const JsonReader b = r.object("bounds");
     for (const auto& item : b.node().items()) {
       const GainSpec& d = known(item.key(), b.field(item.key()));
+      given.push_back(d.key);
       const JsonReader one(item.value(), source, b.field(item.key()));
       one.allow_keys({"lower", "upper", "scale"});
       for (Parameter& p : bounds)
@@ -149,10 +151,13 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
         }
     }
   }
-  // every check a file can fail, with the file's own field names
+  // every check a file can fail, with the file's own field names: the bounds of every gain the
+  // file names (a bound on a gain it does not tune is as wrong as on one it does), the start of
+  // every tuned gain
   const std::string bf = r.field("bounds");
   for (const Parameter& p : bounds) {
-    if (std::find(tune.begin(), tune.end(), p.name) == tune.end()) continue;
+    const bool tuned = std::find(tune.begin(), tune.end(), p.name) != tune.end();
+    if (!tuned && std::find(given.begin(), given.end(), p.name) == given.end()) continue;
     const std::string f = bf + "." + p.name;
     if (!(p.lower < p.upper))
       fail(source, f + ".lower", "must be below upper (" + format_value(p.upper) + ")", p.lower);
@@ -166,6 +171,7 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
         fail(source, f + "." + which, "is not a valid value of " + p.name + " (docs/CONTROL.md)", v);
       }
     }
+    if (!tuned) continue;
     const GainSpec& s = known(p.name, f);
     const Vec6& start = base.vec(p.name);
     const bool expand = std::find(per_joint.begin(), per_joint.end(), p.name) != per_joint.end();
