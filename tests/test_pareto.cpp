@@ -209,6 +209,14 @@ TEST_F(ParetoRun, VerifyReproducesItAndCatchesTampering) {
       {[](json& d) { d["dominance"]["ctc"]["smc-erl"] = 0.5; }, "dominance.ctc.smc-erl"},
       {[](json& d) { d["controllers"][0]["front"].push_back(d["controllers"][0]["paper"]); }, "controllers[0].front"},
       {[](json& d) { d["controllers"][0]["front"].erase(0); }, "hypervolume"},
+      // the epsilon levels are derived from the front again, not taken from the file
+      {[](json& d) {
+         json& e = d["controllers"][0]["epsilon"][0];
+         e["eps"] = e["eps"].get<double>() * 1.5;
+       },
+       "controllers[0].epsilon[0].eps: recorded"},
+      {[](json& d) { d["controllers"][0]["epsilon"] = json::array(); },
+       "controllers[0].epsilon: recorded 0 levels, the job and the front give 1"},
   };
   for (const auto& [edit, where] : cases) {
     json t = r;

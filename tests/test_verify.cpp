@@ -93,6 +93,7 @@ TEST_F(Verify, EveryTamperedDeletedOrAddedValueIsAMismatch) {
       {[](json& d) { d["job"]["cost"]["weights"]["chattering"] = 0.2; }, "result.cost.after.chattering"},
       {[](json& d) { d["held_out"]["after"]["scenarios"][0]["status"] = "completed!"; },
        "result.held_out.after.scenarios[0].status"},
+      {[](json& d) { d.erase("ranks"); }, "result.ranks: missing"},  // every result records it
   };
   for (const auto& [edit, where] : cases) {
     const std::vector<std::string> m = mismatches_after(edit);

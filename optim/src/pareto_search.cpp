@@ -346,21 +346,32 @@ ControllerFront complete_front(const ParetoJob& job, const GainsSpace& space, co
   return cf;
 }
 
+}  // namespace
+
+std::vector<double> epsilon_levels(const ParetoJob& job, const std::vector<ParetoPoint>& front) {
+  const int c = objective_index(job, Criterion::chattering), t = objective_index(job, Criterion::tracking);
+  if (job.epsilon.levels <= 0 || c < 0 || t < 0 || front.empty()) return {};
+  double lo = INFINITY, hi = 0;
+  for (const ParetoPoint& p : front) {
+    lo = std::min(lo, p.objectives[static_cast<std::size_t>(c)]);
+    hi = std::max(hi, p.objectives[static_cast<std::size_t>(c)]);
+  }
+  std::vector<double> levels;
+  for (int l = 1; l <= job.epsilon.levels; ++l)
+    levels.push_back(lo * std::pow(hi / lo, static_cast<double>(l) / (job.epsilon.levels + 1)));
+  return levels;
+}
+
+namespace {
+
 /// The epsilon runs of a front (EpsilonCheck), recorded into `f`.
 void run_epsilon_checks(const ParetoJob& job, const GainsSpace& space, const ScenarioSet& set,
                         const std::vector<ParetoPoint>& front, const std::atomic<bool>* stop,
                         ParetoCheckpoint::Finished& f) {
   const int c = objective_index(job, Criterion::chattering), t = objective_index(job, Criterion::tracking);
-  if (job.epsilon.levels <= 0 || c < 0 || t < 0 || front.empty()) return;
   const auto chat = [&](const ParetoPoint& p) { return p.objectives[static_cast<std::size_t>(c)]; };
   const auto track = [&](const ParetoPoint& p) { return p.objectives[static_cast<std::size_t>(t)]; };
-  double lo = INFINITY, hi = 0;
-  for (const ParetoPoint& p : front) {
-    lo = std::min(lo, chat(p));
-    hi = std::max(hi, chat(p));
-  }
-  for (int l = 1; l <= job.epsilon.levels; ++l) {
-    const double eps = lo * std::pow(hi / lo, static_cast<double>(l) / (job.epsilon.levels + 1));
+  for (const double eps : epsilon_levels(job, front)) {
     const ParetoPoint* start = &front.front();  // the best-tracking front point with chattering <= eps
     bool any = false;
     for (const ParetoPoint& p : front)

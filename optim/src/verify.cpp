@@ -153,9 +153,9 @@ VerifyReport verify_tuned_result(const json& doc, const std::string& source, dou
   r.object("provenance");
 
   json expected = result_json(job, o, recorded_threads);
-  // the MPI rank count, like the thread count, describes the run (results written before it had none)
-  if (r.has("ranks")) expected["ranks"] = r.get_integer_in("ranks", 1, 1, 1 << 20);
-  else expected.erase("ranks");
+  // the MPI rank count, like the thread count, describes the run: checked for form, and required
+  // (every result records it; one without it has been edited)
+  expected["ranks"] = r.get_integer_in("ranks", 1, 1, 1 << 20);
   expected["stages"] = expected_stages;
   expected["timings"] = timings.node();
   expected["provenance"] = r.object("provenance").node();
@@ -230,6 +230,7 @@ VerifyReport verify_pareto_result(const json& doc, const std::string& source, do
   const json& controllers = r.array("controllers");
   if (controllers.size() > job.spaces.size())
     fail(source, "controllers", "has more entries than the job has controllers", std::to_string(controllers.size()));
+  const bool interrupted = r.get_bool("interrupted");
   VerifyReport report;
   std::vector<ControllerFront> fronts;
   std::size_t points = 0;
@@ -254,11 +255,17 @@ VerifyReport verify_pareto_result(const json& doc, const std::string& source, do
           report.mismatches.push_back(c.field("front") + "[" + std::to_string(i) + "]: dominated by point " +
                                       std::to_string(j) + " of the same front");
     cf.paper = pareto_point(job, space.extract(space.base()), sets.set.evaluate(space.base()));
+    // the levels are derived from the front again (a run at other levels checks another claim);
+    // an unfinished front has none
     const json& eps = c.array("epsilon");
+    const std::vector<double> levels = epsilon_levels(job, cf.front);
+    if ((!eps.empty() || !interrupted) && eps.size() != levels.size())
+      report.mismatches.push_back(c.field("epsilon") + ": recorded " + std::to_string(eps.size()) +
+                                  " levels, the job and the front give " + std::to_string(levels.size()));
     for (std::size_t i = 0; i < eps.size(); ++i) {
       const JsonReader e(eps[i], source, c.field("epsilon") + "[" + std::to_string(i) + "]");
       EpsilonResult er;
-      er.eps = e.get_number("eps");
+      er.eps = i < levels.size() ? levels[i] : e.get_number("eps");
       er.found = e.get_bool("found");
       er.evaluations = static_cast<long>(e.get_integer_in("evaluations", 0, 0, 100000000));
       if (er.found) er.point = evaluate_point(job, space, sets.set, e.object("point"));
@@ -276,7 +283,6 @@ VerifyReport verify_pareto_result(const json& doc, const std::string& source, do
     mark_points.push_back(pareto_point(job, Eigen::VectorXd(), sets.set.evaluate(marks.back().gains)));
   }
   json expected = pareto_result_json(job, fronts, marks, mark_points);
-  const bool interrupted = r.get_bool("interrupted");
   if (!interrupted && controllers.size() != job.spaces.size())
     report.mismatches.push_back("controllers: a complete result has " + std::to_string(controllers.size()) +
                                 " of the job's " + std::to_string(job.spaces.size()) + " controllers");

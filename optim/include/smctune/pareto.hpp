@@ -205,6 +205,11 @@ struct EpsilonResult {
   long evaluations = 0;
 };
 
+/// The chattering levels of a front's epsilon runs: job.epsilon.levels values spread
+/// geometrically over the front's chattering range (none without levels, a chattering objective
+/// and a tracking one, or points). run_pareto runs at these; verify derives them again.
+std::vector<double> epsilon_levels(const ParetoJob& job, const std::vector<ParetoPoint>& front);
+
 /// What a controller's search leaves: the front (sorted by the first objective), the held-out runs
 /// of each front point, its paper-gains point, the epsilon runs, and the search's counts.
 struct ControllerFront {
