@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <functional>
+#include <limits>
 
 #include <nlohmann/json.hpp>
 
 #include "smctune/json_io.hpp"
+#include "smctune/model.hpp"
 #include "smctune/sample.hpp"
 #include "smctune/robustness.hpp"
 
@@ -161,6 +164,23 @@ TEST(Sample, BadBlocksAreOneLineErrorsNamingTheFieldAndValue) {
             std::string::npos);
   EXPECT_NE(error_of([](json& b) { b["colour"] = 1; }).find("colour"), std::string::npos);
   EXPECT_NE(error_of([](json& b) { b["experiment"] = "no-such-experiment"; }).find("sample.experiment"), std::string::npos);
+}
+
+// The seed range docs/TUNING.md gives for a sample block is the one the reader takes: both ends
+// accepted, one beyond either end rejected with the reader's own wording of the range.
+TEST(Sample, TheSeedRangeIsTheOneTheDocsGive) {
+  std::ifstream docs(data_dir() + "/../docs/TUNING.md");
+  ASSERT_TRUE(docs) << "docs/TUNING.md not found beside " << data_dir();
+  std::string line, documented;
+  while (std::getline(docs, line))
+    if (line.find("\"count\": 64, \"seed\": 1,") != std::string::npos) documented = line;
+  ASSERT_FALSE(documented.empty()) << "no sample block with \"seed\" in docs/TUNING.md";
+  EXPECT_NE(documented.find("seed in [0, 2^64-1]"), std::string::npos) << documented;
+  EXPECT_EQ(error_of([](json& b) { b["seed"] = 0; }), "");
+  EXPECT_EQ(error_of([](json& b) { b["seed"] = std::numeric_limits<std::uint64_t>::max(); }), "");
+  EXPECT_NE(error_of([](json& b) { b["seed"] = -1; }).find("scenarios[0].sample.seed: must be a non-negative integer (at most 2^64-1) (got -1)"),
+            std::string::npos);
+  EXPECT_NE(error_of([](json& b) { b["seed"] = 18446744073709551616.0; }).find("sample.seed: must be"), std::string::npos);
 }
 
 // ---- CVaR aggregation and the robustness statistics ----------------------------------------------
