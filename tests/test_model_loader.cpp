@@ -13,8 +13,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/experiment.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/model.hpp"
+#include "smctune/simulate.hpp"
 
 using namespace smctune;
 using nlohmann::json;
@@ -272,4 +274,41 @@ TEST(Loader, JointFrictionIsOptionalValidatedAndRoundTrips) {
   expect_rejected(d, "friction.coulomb_velocity", "0");
   d["friction"] = {{"stiction", 1}};
   expect_rejected(d, "friction.stiction", "1");
+}
+
+// Issue 18: a parameter set without the UR structure as an experiment's controller model (whose
+// closed-form inverse kinematics builds the reference) is an error naming the experiment file, the
+// field and the robot file, when the experiment is read; as the plant it is fine (the dynamics
+// have a general DH path).
+TEST(Loader, ANonUrDhTableAsAnExperimentsModelNamesTheFileFieldAndParameterSet) {
+  json robot = paper_doc();
+  robot["name"] = "tilted";
+  robot["dh"]["alpha"][3] = 1.2;  // not pi/2
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("smctune_nonur_" + std::to_string(::getpid()) + ".json")).string();
+  {
+    std::ofstream out(path);
+    out << robot.dump(1);
+  }
+  EXPECT_FALSE(RobotModel(load_robot_params(path)).ur_structure());
+  json exp = read_json_file(data_dir() + "/experiments/circle-uniform.json");
+  exp["controller_model"] = {{"params", path}};
+  std::string msg;
+  try {
+    experiment_from_json(exp, "exp.json");
+  } catch (const InputError& e) {
+    msg = e.what();
+  }
+  EXPECT_EQ(msg.rfind("exp.json: controller_model.params: ", 0), 0u) << msg;
+  EXPECT_NE(msg.find("UR-type DH table"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("(got \"" + path + "\")"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+
+  json plant_only = read_json_file(data_dir() + "/experiments/circle-uniform.json");
+  plant_only["plant"] = {{"params", path}};
+  plant_only["reference"]["duration"] = 0.05;
+  plant_only["metrics"]["steady_after"] = 0.01;
+  const Experiment e = experiment_from_json(plant_only, "plant.json");
+  EXPECT_NO_THROW(PreparedExperiment(e, "plant.json"));
+  std::filesystem::remove(path);
 }

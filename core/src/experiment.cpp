@@ -7,6 +7,7 @@
 #include "smctune/fields.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
 namespace smctune {
@@ -126,6 +127,14 @@ void Experiment::validate(const Where& at) const {
   if (controller_model.engine != PlantEngine::smctune)
     (at / "controller_model" / "engine")
         .fail(kOnlyThePlant, std::string("\"") + to_string(controller_model.engine) + "\"");
+  // the reference is solved by the UR closed-form inverse kinematics on the controller's model:
+  // say so here, naming the field and the parameter set, not later inside the solver
+  if (!has_ur_structure(RobotModel(controller_model.resolve(at / "controller_model"))))
+    (at / "controller_model" / "params")
+        .fail("the reference's closed-form inverse kinematics needs a UR-type DH table (alpha = "
+              "pi/2, 0, 0, pi/2, -pi/2, 0; a1 = a4 = a5 = a6 = 0; d2 = d3 = 0; a2, a3, d6 nonzero), "
+              "which this parameter set does not have",
+              "\"" + controller_model.params + "\"");
   disturbance.validate(at / "disturbance");
   for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
     (at / "initial_error")[i].check_range(initial_error[static_cast<Eigen::Index>(i)], -kPi, kPi);
