@@ -40,7 +40,7 @@ void reject_empty_values(const CLI::App& app) {
 int main(int argc, char** argv) {
 #ifdef SMCTUNE_MPI
   // under mpirun every rank runs the whole command; evaluations are shared (ranks.hpp)
-  const smctune::cli::MpiSession mpi(argc, argv);
+  smctune::cli::MpiSession mpi(argc, argv);
 #endif
   smctune::set_local_stop(&smctune::cli::stop_requested());
   CLI::App app{"smctune: tune sliding-mode controllers of the UR5 arm", "smctune"};
@@ -207,7 +207,7 @@ int main(int argc, char** argv) {
   // one line on stderr and the exit code; under mpirun the whole job ends (no rank may wait forever)
   const auto report = [&](int code, const std::string& message) {
 #ifdef SMCTUNE_MPI
-    if (mpi.ranks() > 1) mpi.abort(code, message);
+    if (mpi.ranks() > 1) mpi.fail(code, message);
 #endif
     std::fprintf(stderr, "smctune: %s\n", message.c_str());
     return code;

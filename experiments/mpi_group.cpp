@@ -57,6 +57,10 @@ class MpiGroup final : public RankGroup {
 }  // namespace
 
 namespace {
+/// A copy of MPI_COMM_WORLD for the error path alone (MpiSession::fail): its barrier can never be
+/// matched against a collective of the search in MPI_COMM_WORLD.
+MPI_Comm error_comm = MPI_COMM_NULL;
+
 /// Started by a launcher (mpirun, mpiexec, srun)? Without one, MPI is never initialised: a plain run
 /// pays nothing for it (MPI_Init of a singleton takes tenths of a second and leaves Open MPI's
 /// allocations, which LeakSanitizer would report).
@@ -76,6 +80,7 @@ MpiSession::MpiSession(int& argc, char**& argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
   if (size_ <= 1) return;
+  MPI_Comm_dup(MPI_COMM_WORLD, &error_comm);
   set_rank_group(std::make_shared<MpiGroup>(rank_, size_));
   if (rank_ > 0) {  // rank 0 alone writes files and prints; the others keep stderr for their errors
     set_writes_enabled(false);
@@ -92,21 +97,45 @@ MpiSession::MpiSession(int& argc, char**& argv) {
 }
 
 MpiSession::~MpiSession() {
-  if (!initialised_) return;
+  if (!initialised_ || finalised_) return;
   // mpirun ends the whole job as soon as one rank exits non-zero (an interrupted job exits 130):
   // no rank may leave before rank 0 has written its files
   MPI_Barrier(MPI_COMM_WORLD);
-  MPI_Finalize();
+  finalise();
 }
 
-void MpiSession::abort(int code, const std::string& message) const {
-  if (rank_ > 0) std::this_thread::sleep_for(std::chrono::seconds(1));  // rank 0 says it first if it fails too
+void MpiSession::fail(int code, const std::string& message) {
+  // Did every rank fail? A bad input does so on every rank at once (each reads the same files):
+  // then rank 0 alone prints, every rank finalises and exits with `code`, and mpirun adds only its
+  // notice that a rank exited non-zero. MPI_Abort would make Open MPI print its own lines too.
+  MPI_Request all_failed;
+  MPI_Ibarrier(error_comm, &all_failed);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(kAgreeSeconds);
+  int done = 0;
+  while (!done && std::chrono::steady_clock::now() < deadline) {
+    MPI_Test(&all_failed, &done, MPI_STATUS_IGNORE);
+    if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::fflush(stdout);
+  if (done) {
+    if (rank_ == 0) std::fprintf(stderr, "smctune: %s\n", message.c_str());
+    std::fflush(stderr);
+    finalise();
+    std::exit(code);
+  }
+  // This rank alone failed; the others may wait in a collective for it: end the whole job.
   const std::string line = (rank_ > 0 ? "smctune: rank " + std::to_string(rank_) + ": " : std::string("smctune: ")) + message + "\n";
   const int fd = rank_ > 0 && saved_stderr_ >= 0 ? saved_stderr_ : STDERR_FILENO;
-  std::fflush(stdout);
   [[maybe_unused]] const ssize_t written = ::write(fd, line.data(), line.size());  // nothing to do if it fails
   MPI_Abort(MPI_COMM_WORLD, code);
   std::_Exit(code);
+}
+
+void MpiSession::finalise() {
+  if (!initialised_ || finalised_) return;
+  finalised_ = true;
+  if (error_comm != MPI_COMM_NULL) MPI_Comm_free(&error_comm);
+  MPI_Finalize();
 }
 
 }  // namespace smctune::cli

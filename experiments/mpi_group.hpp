@@ -1,6 +1,6 @@
 #pragma once
 // MPI for smctune (built with SMCTUNE_MPI): the session (MPI_Init_thread .. MPI_Finalize), the
-// RankGroup of MPI_COMM_WORLD that ScenarioSet::evaluate shares its tasks with, and the abort of
+// RankGroup of MPI_COMM_WORLD that ScenarioSet::evaluate shares its tasks with, and the end of
 // the whole job when one rank fails (so that no rank waits forever in a collective).
 #include <string>
 
@@ -14,13 +14,18 @@ class MpiSession {
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
-  /// Ends every rank of the job with `code` after printing `message` (rank 0 at once; another rank
-  /// a second later, so that an error every rank meets is printed once, by rank 0). Never returns.
-  [[noreturn]] void abort(int code, const std::string& message) const;
+  /// Ends this rank with `code` after the error `message`. When every rank fails within
+  /// kAgreeSeconds (a bad input: each rank reads the same files), rank 0 alone prints the line and
+  /// every rank finalises MPI and exits with `code`. Otherwise this rank prints it (naming its rank
+  /// when not 0) and MPI_Abort ends the whole job, so that no rank waits forever. Never returns.
+  [[noreturn]] void fail(int code, const std::string& message);
   int ranks() const { return size_; }
+  static constexpr int kAgreeSeconds = 10;
 
  private:
+  void finalise();
   bool initialised_ = false;  ///< only under a launcher (mpirun, srun): plain runs never start MPI
+  bool finalised_ = false;
   int rank_ = 0, size_ = 1;
   int saved_stderr_ = -1;  ///< ranks > 0: the real stderr, kept for error messages
 };

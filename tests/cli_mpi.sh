@@ -126,6 +126,9 @@ rc=$?
 [ "$(grep -c '^smctune: ' b.err)" = 1 ] || fail "the error was not printed once: $(cat b.err)"
 grep -q "^smctune: error: bad.json: cost.scenarios\[0\].sample.mass_scale.max: must be above min (0.8): the range is empty or inverted (got 0.5)$" b.err \
   || fail "bad message: $(cat b.err)"
+# and nothing of Open MPI's abort machinery (issue 18): every rank finalises and exits 2; mpirun's
+# own notice that a rank exited non-zero may stay
+! grep -Eq "ORTE_ERROR_LOG|MPI_ABORT|show_help" b.err || fail "Open MPI's abort lines after a bad input: $(cat b.err)"
 # a wall-clock stage budget would stop each rank's optimiser at another evaluation: refused
 jq '.pipeline[0].max_seconds = 5' tiny.json > timed.json
 run 2 optimise timed.json -o tm -q > /dev/null 2> tm.err
