@@ -24,6 +24,19 @@ if(SMCTUNE_SANITIZE)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
+# libFuzzer targets (tests/fuzz, .ci/fuzz): clang only. Everything is instrumented for coverage
+# and built with both sanitizers; only the fuzz_* executables link libFuzzer's main.
+option(SMCTUNE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; .ci/fuzz)" OFF)
+if(SMCTUNE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SMCTUNE_FUZZ needs clang (.ci/fuzz uses clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -fprofile-instr-generate -fcoverage-mapping)
+  add_link_options(-fsanitize=address,undefined -fprofile-instr-generate -fcoverage-mapping)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as for SMCTUNE_SANITIZE, see there
+endif()
+
 include(GNUInstallDirs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

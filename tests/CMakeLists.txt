@@ -89,6 +89,8 @@ smctune_test(test_tuning test_tuning.cpp)
 smctune_test(test_sample test_sample.cpp)
 smctune_test(test_verify test_verify.cpp)
 smctune_test(test_pareto test_pareto.cpp)
+# fuzz targets: the corpus replay (always) and the libFuzzer binaries (SMCTUNE_FUZZ)
+add_subdirectory(fuzz)
 
 add_test(NAME cli.OptimiseVerifyInterruptResume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimise.sh $<TARGET_FILE:smctune>

@@ -1,0 +1,191 @@
+#include "targets.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <string>
+
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/experiment.hpp"
+#include "smctune/json_io.hpp"
+#include "smctune/law.hpp"
+#include "smctune/model.hpp"
+#include "smctune/pareto.hpp"
+#include "smctune/robustness.hpp"
+#include "smctune/tuning.hpp"
+
+namespace smctune::fuzz {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void violation(const std::string& what) {
+  std::fprintf(stderr, "fuzz: %s\n", what.c_str());
+  std::fflush(stderr);
+  std::abort();
+}
+
+const std::string& input_path();
+void remove_input() { std::remove(input_path().c_str()); }
+
+/// Where the input is written: a file of its own per process, under $TMPDIR (default /tmp),
+/// removed at exit.
+const std::string& input_path() {
+  static const std::string path = [] {
+    const char* tmp = std::getenv("TMPDIR");
+    std::atexit(remove_input);
+    return std::string(tmp && *tmp ? tmp : "/tmp") + "/smctune-fuzz-" + std::to_string(::getpid()) + ".json";
+  }();
+  return path;
+}
+
+void write_input(const std::uint8_t* data, std::size_t size) {
+  std::ofstream out(input_path(), std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  if (!out.flush()) violation("cannot write " + input_path());
+}
+
+/// Runs `read` on the input file: an accepted document or a one-line InputError naming the file.
+/// Returns whether it was accepted.
+template <class Read>
+bool accept_or_input_error(const std::string& path, Read&& read) {
+  try {
+    read(path);
+    return true;
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    if (m.find('\n') != std::string::npos) violation("the message has more than one line: " + m);
+    if (m.rfind(path, 0) != 0) violation("the message does not start with the file's name " + path + ": " + m);
+    return false;
+  } catch (const std::exception& e) {
+    violation(std::string("an exception other than InputError escaped: ") + e.what());
+  } catch (...) {
+    violation("a non-standard exception escaped");
+  }
+}
+
+/// The round trip of an accepted value: written as to_json writes it, read again by `read` from a
+/// file, the same document.
+template <class Read>
+void round_trip(const json& written, Read&& read) {
+  const std::string text = dump_json(written, "round trip");
+  const std::string path = input_path() + ".again.json";
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << text;
+  }
+  json again;
+  try {
+    again = read(path);
+  } catch (const std::exception& e) {
+    violation(std::string("the value written back is rejected: ") + e.what() + "\n  written: " + text);
+  }
+  std::remove(path.c_str());
+  if (again != written)
+    violation("the round trip changed the value:\n  first:  " + text + "\n  second: " + again.dump());
+}
+
+/// A format: `read(path)` reads a file as the command line does and returns the value's to_json.
+template <class Read>
+void check_format(const std::uint8_t* data, std::size_t size, Read read) {
+  write_input(data, size);
+  json written;
+  if (accept_or_input_error(input_path(), [&](const std::string& p) { written = read(p); }))
+    round_trip(written, read);
+}
+
+// ---- the formats, each read as experiments/*.cpp reads it ---------------------------------------
+
+// model --params FILE (and every "params" naming a file)
+void robot(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) { return to_json(resolve_robot_params(p)); });
+}
+
+// simulate/compare/robustness -g FILE, pareto --mark FILE: a gains file or a result's "tuned"
+// (experiments/commands.cpp load_gains)
+void gains(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) {
+    const json doc = read_json_file(p);
+    if (doc.is_object() && doc.contains("tuned")) return to_json(gains_from_json(doc.at("tuned"), p + " (tuned)"));
+    return to_json(gains_from_json(doc, p));
+  });
+}
+
+// simulate -e FILE, compare -e FILE
+void experiment(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) { return to_json(load_experiment(p)); });
+}
+
+// optimise FILE (experiments/optimise.cpp)
+void job(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) {
+    const std::string path = resolve_data_file("jobs", p, "job");
+    return to_json(job_from_json(read_json_file(path), path));
+  });
+}
+
+// pareto FILE (experiments/pareto.cpp)
+void pareto_job(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) {
+    const std::string path = resolve_data_file("jobs", p, "job");
+    return to_json(pareto_job_from_json(read_json_file(path), path));
+  });
+}
+
+// robustness --set FILE (experiments/robustness.cpp)
+void robustness_set(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) {
+    const std::string path = resolve_data_file("robustness", p, "robustness set");
+    return to_json(robustness_set_from_json(read_json_file(path), path));
+  });
+}
+
+// optimise --resume: <name>.checkpoint.json {"job", "checkpoint", "log"} (experiments/optimise.cpp)
+void checkpoint(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) {
+    const json doc = read_json_file(p);
+    const JsonReader cr(doc, p);
+    cr.allow_keys({"job", "checkpoint", "log"});
+    const JobConfig j = job_from_json(cr.object("job").node(), p + " (job)");
+    const Checkpoint c = checkpoint_from_json(cr.object("checkpoint").node(), p);
+    return json{{"job", to_json(j)}, {"checkpoint", to_json(c)}, {"log", cr.get_string("log", "")}};
+  });
+}
+
+// pareto --resume: <name>.checkpoint.json {"job", "checkpoint"} (experiments/pareto.cpp)
+void pareto_checkpoint(const std::uint8_t* d, std::size_t n) {
+  check_format(d, n, [](const std::string& p) {
+    const json doc = read_json_file(p);
+    const JsonReader cr(doc, p);
+    cr.allow_keys({"job", "checkpoint"});
+    const ParetoJob j = pareto_job_from_json(cr.object("job").node(), p + " (job)");
+    const ParetoCheckpoint c = pareto_checkpoint_from_json(cr.object("checkpoint").node(), p);
+    return json{{"job", to_json(j)}, {"checkpoint", to_json(c)}};
+  });
+}
+
+}  // namespace
+
+const NamedTarget kTargets[] = {
+    {"robot", robot},
+    {"gains", gains},
+    {"experiment", experiment},
+    {"job", job},
+    {"pareto-job", pareto_job},
+    {"robustness-set", robustness_set},
+    {"checkpoint", checkpoint},
+    {"pareto-checkpoint", pareto_checkpoint},
+};
+const std::size_t kTargetCount = sizeof kTargets / sizeof kTargets[0];
+
+const NamedTarget* find_target(const std::string& name) {
+  for (const NamedTarget& t : kTargets)
+    if (name == t.name) return &t;
+  return nullptr;
+}
+
+}  // namespace smctune::fuzz
