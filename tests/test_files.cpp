@@ -85,8 +85,9 @@ TEST(Json, ValuesNestedDeeperThanTheLimitAreRejectedWhileParsing) {
   const std::string one_more = error_of([&] { parse_json(nested(kMaxJsonDepth - 2, "[", "]"), "r.json"); });
   EXPECT_EQ(one_more.rfind("r.json: links[0].mass[0]", 0), 0u) << one_more;
   EXPECT_NE(one_more.find(": arrays and objects nested more than 64 levels deep"), std::string::npos) << one_more;
-  for (const auto& [open, close] : {std::pair<std::string, std::string>{"[", "]"}, {"{\"k\": ", "}"}}) {
-    const std::string deep = error_of([&] { parse_json(nested(100000, open, close), "deep.json"); });
+  for (const auto& brackets : {std::pair<std::string, std::string>{"[", "]"}, {"{\"k\": ", "}"}}) {
+    const std::string text = nested(100000, brackets.first, brackets.second);
+    const std::string deep = error_of([&] { parse_json(text, "deep.json"); });
     EXPECT_EQ(deep.rfind("deep.json: links[0].mass", 0), 0u) << deep.substr(0, 200);
     EXPECT_LT(deep.size(), 200u) << deep.substr(0, 200);
   }
@@ -108,6 +109,18 @@ TEST(Json, FormattingAValueForAMessageIsBoundedInLengthAndDepth) {
   EXPECT_EQ(format_json(small), small.dump());
   const nlohmann::json wide = nlohmann::json::parse(R"({"alpha": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23]})");
   EXPECT_EQ(format_json(wide), wide.dump().substr(0, 57) + "...");
+}
+
+// Found by fuzzing (tests/fuzz/crashes/{robot,gains}): a key is a path element of messages, and a
+// key holding an escaped newline made the message two lines.
+TEST(Json, MessagesStayOneLineWhateverTheFileHolds) {
+  const std::string syntax = error_of([] { parse_json(R"({"a\nb": [1,, 2]})", "n.json"); });  // error_of: one line
+  EXPECT_EQ(syntax.rfind("n.json:1:", 0), 0u) << syntax;
+  EXPECT_NE(syntax.find(": a\\x0ab[1]: invalid JSON"), std::string::npos) << syntax;
+  const nlohmann::json doc = parse_json(R"({"a\nb": 1})", "k.json");
+  const std::string key = error_of([&] { JsonReader(doc, "k.json").allow_keys({"c"}); });
+  EXPECT_EQ(key.rfind("k.json: a\\x0ab: unknown key (allowed: c) (got 1)", 0), 0u) << key;
+  EXPECT_EQ(std::string(InputError("a\tb\x7f\n").what()), "a\\x09b\\x7f\\x0a");
 }
 
 TEST(Json, OutputWithANonFiniteNumberIsRefusedNotWrittenAsNull) {

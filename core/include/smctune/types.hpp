@@ -32,10 +32,29 @@ inline PerJoint<const Vec6> per_joint(const Vec6& v) { return {v}; }
 inline double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 /// Bad user input (file, field, value). The message is one line and names all three; the CLI prints
-/// it as is and exits with code 2.
+/// it as is and exits with code 2. One line by construction: a control character in the message
+/// (a newline in a JSON key, in a value a parser quotes back, in a file name) is shown as \xNN.
 class InputError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit InputError(const std::string& message) : std::runtime_error(one_line(message)) {}
+  explicit InputError(const char* message) : InputError(std::string(message)) {}
+
+  static std::string one_line(const std::string& s) {
+    std::string out;
+    out.reserve(s.size());
+    for (const char ch : s) {
+      const auto c = static_cast<unsigned char>(ch);
+      if (c >= 0x20 && c != 0x7f) {
+        out += ch;
+        continue;
+      }
+      const char* hex = "0123456789abcdef";
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 0xf];
+    }
+    return out;
+  }
 };
 
 }  // namespace smctune
