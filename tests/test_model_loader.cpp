@@ -312,3 +312,23 @@ TEST(Loader, ANonUrDhTableAsAnExperimentsModelNamesTheFileFieldAndParameterSet) 
   EXPECT_NO_THROW(PreparedExperiment(e, "plant.json"));
   std::filesystem::remove(path);
 }
+
+// Found by fuzzing (tests/fuzz/crashes/experiment): an experiment without "plant" or
+// "controller_model" wrote the default model by name, and read back with the name resolved, so
+// the second writing differed from the first. Every shipped experiment, with and without them,
+// is now written, read and written again to the same document.
+TEST(Loader, AWrittenExperimentReadsBackAsTheSameDocument) {
+  for (const auto& entry : std::filesystem::directory_iterator(data_dir() + "/experiments")) {
+    SCOPED_TRACE(entry.path().string());
+    json doc = read_json_file(entry.path().string());
+    for (int without_models = 0; without_models < 2; ++without_models) {
+      if (without_models) {
+        doc.erase("plant");
+        doc.erase("controller_model");
+      }
+      const json first = to_json(experiment_from_json(doc, "e.json"));
+      const json second = to_json(experiment_from_json(parse_json(first.dump(), "again.json"), "again.json"));
+      EXPECT_EQ(first, second) << "without plant and controller model: " << without_models;
+    }
+  }
+}

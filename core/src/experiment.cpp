@@ -117,6 +117,11 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
         (at / "controller_model" / key).fail(kOnlyThePlant, format_json(cm.at(key)));
   Experiment e;
   read_fields(doc, at, e);
+  // a model the file leaves out is the default set, resolved as a named one is: the experiment
+  // then writes (to_json) the parameters it ran with, and reads back as the same value
+  if (!e.plant.set) e.plant = model_spec_from_json(json::object(), at / "plant", e.plant);
+  if (!e.controller_model.set)
+    e.controller_model = model_spec_from_json(json::object(), at / "controller_model", e.controller_model);
   e.validate(at);
   return e;
 }
