@@ -130,3 +130,10 @@ if(SMCTUNE_MPI AND MPIEXEC_EXECUTABLE)
                          ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:halt_on_error=1")
   endif()
 endif()
+# under the sanitizers the CLI scripts run 3-5 times slower (two exceeded 300 s in .ci/sanitize on a
+# busy 2-core machine): their timeouts grow, the normal build keeps the tight ones
+if(SMCTUNE_SANITIZE)
+  set_tests_properties(cli.OptimiseVerifyInterruptResume cli.ParetoPickVerifyInterruptResume
+                       cli.HostileInputIsRejectedAndNeverRunsAnything cli.MujocoModelFileEngineAndBadInput
+                       cli.RobustnessSampledSetFigureAndBadBlocks PROPERTIES TIMEOUT 1800)
+endif()
