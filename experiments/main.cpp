@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -22,12 +23,24 @@ std::string version_text() {
          ", Eigen " + smctune::kEigenVersion + ")";
 }
 
+/// A value-taking option given an empty value (`--seeds ''`, `model --q ''`) would silently mean
+/// its default: an InputError naming the option instead, for every option of every command.
+void reject_empty_values(const CLI::App& app) {
+  std::vector<const CLI::App*> apps{&app};
+  for (const CLI::App* sub : app.get_subcommands()) apps.push_back(sub);
+  for (const CLI::App* a : apps)
+    for (const CLI::Option* opt : a->get_options())
+      if (opt->get_expected_min() > 0)
+        for (const std::string& v : opt->results())
+          if (v.empty()) throw smctune::InputError(opt->get_name() + ": must not be empty (got \"\")");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
 #ifdef SMCTUNE_MPI
   // under mpirun every rank runs the whole command; evaluations are shared (ranks.hpp)
-  const smctune::cli::MpiSession mpi(argc, argv);
+  smctune::cli::MpiSession mpi(argc, argv);
 #endif
   smctune::set_local_stop(&smctune::cli::stop_requested());
   CLI::App app{"smctune: tune sliding-mode controllers of the UR5 arm", "smctune"};
@@ -206,12 +219,13 @@ int main(int argc, char** argv) {
   // one line on stderr and the exit code; under mpirun the whole job ends (no rank may wait forever)
   const auto report = [&](int code, const std::string& message) {
 #ifdef SMCTUNE_MPI
-    if (mpi.ranks() > 1) mpi.abort(code, message);
+    if (mpi.ranks() > 1) mpi.fail(code, message);
 #endif
     std::fprintf(stderr, "smctune: %s\n", message.c_str());
     return code;
   };
   try {
+    reject_empty_values(app);
     if (app.got_subcommand(sim_cmd)) return run_simulate(sim_args);
     if (app.got_subcommand(cmp_cmd)) return run_compare(cmp_args);
     if (app.got_subcommand(model_cmd)) return run_model(model_args);

@@ -100,6 +100,8 @@ smctune_test(test_sample test_sample.cpp)
 smctune_test(test_verify test_verify.cpp)
 smctune_test(test_pareto test_pareto.cpp)
 smctune_test(test_loop test_loop.cpp)
+# fuzz targets: the corpus replay (always) and the libFuzzer binaries (SMCTUNE_FUZZ)
+add_subdirectory(fuzz)
 
 add_test(NAME cli.OptimiseVerifyInterruptResume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimise.sh $<TARGET_FILE:smctune>
@@ -138,4 +140,11 @@ if(SMCTUNE_MPI AND MPIEXEC_EXECUTABLE)
                          cli.MpiSignalsCheckpointAKilledRankEndsTheJobBadInputExits2 PROPERTIES
                          ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:halt_on_error=1")
   endif()
+endif()
+# under the sanitizers the CLI scripts run 3-5 times slower (two exceeded 300 s in .ci/sanitize on a
+# busy 2-core machine): their timeouts grow, the normal build keeps the tight ones
+if(SMCTUNE_SANITIZE)
+  set_tests_properties(cli.OptimiseVerifyInterruptResume cli.ParetoPickVerifyInterruptResume
+                       cli.HostileInputIsRejectedAndNeverRunsAnything cli.MujocoModelFileEngineAndBadInput
+                       cli.RobustnessSampledSetFigureAndBadBlocks PROPERTIES TIMEOUT 1800)
 endif()

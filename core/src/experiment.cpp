@@ -7,6 +7,7 @@
 #include "smctune/fields.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
 namespace smctune {
@@ -75,7 +76,7 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
     if (r.has(key) && base.engine != PlantEngine::mujoco)
       fail(source, r.field(key),
            "applies to engine \"mujoco\" only (ours takes simulation.integrator and substeps)",
-           r.node().at(key).dump());
+           format_json(r.node().at(key)));
   if (r.has("integrator"))
     base.mujoco.integrator =
         mujoco_integrator_from_string(r.get_string("integrator"), r.where("integrator"));
@@ -113,9 +114,14 @@ Experiment experiment_from_json(const json& doc, const std::string& source) {
   if (doc.is_object() && doc.contains("controller_model") && doc.at("controller_model").is_object())
     for (const char* key : {"engine", "integrator", "timestep"})  // before the plant's own message
       if (const json& cm = doc.at("controller_model"); cm.contains(key))
-        (at / "controller_model" / key).fail(kOnlyThePlant, cm.at(key).dump());
+        (at / "controller_model" / key).fail(kOnlyThePlant, format_json(cm.at(key)));
   Experiment e;
   read_fields(doc, at, e);
+  // a model the file leaves out is the default set, resolved as a named one is: the experiment
+  // then writes (to_json) the parameters it ran with, and reads back as the same value
+  if (!e.plant.set) e.plant = model_spec_from_json(json::object(), at / "plant", e.plant);
+  if (!e.controller_model.set)
+    e.controller_model = model_spec_from_json(json::object(), at / "controller_model", e.controller_model);
   e.validate(at);
   return e;
 }
@@ -126,6 +132,14 @@ void Experiment::validate(const Where& at) const {
   if (controller_model.engine != PlantEngine::smctune)
     (at / "controller_model" / "engine")
         .fail(kOnlyThePlant, std::string("\"") + to_string(controller_model.engine) + "\"");
+  // the reference is solved by the UR closed-form inverse kinematics on the controller's model:
+  // say so here, naming the field and the parameter set, not later inside the solver
+  if (!has_ur_structure(RobotModel(controller_model.resolve(at / "controller_model"))))
+    (at / "controller_model" / "params")
+        .fail("the reference's closed-form inverse kinematics needs a UR-type DH table (alpha = "
+              "pi/2, 0, 0, pi/2, -pi/2, 0; a1 = a4 = a5 = a6 = 0; d2 = d3 = 0; a2, a3, d6 nonzero), "
+              "which this parameter set does not have",
+              "\"" + controller_model.params + "\"");
   disturbance.validate(at / "disturbance");
   for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
     (at / "initial_error")[i].check_range(initial_error[static_cast<Eigen::Index>(i)], -kPi, kPi);
