@@ -90,8 +90,6 @@ struct Row {
   ScenarioCost run;
 };
 
-double applied(const Metrics& m, ChatteringMeasure c) { return chattering_value(m, c); }
-
 std::string rows_csv(const std::vector<Row>& rows) {
   std::ostringstream os;
   os.precision(10);
@@ -102,8 +100,8 @@ std::string rows_csv(const std::vector<Row>& rows) {
     os << r.gains_set << ',' << r.law << ',' << r.step << ',' << r.group << ',' << to_string(r.run.status) << ','
        << 1e3 * m.tool_rms << ',' << 1e3 * m.tool_steady_rms << ',' << m.chattering.torque_variation_total << ','
        << m.chattering.averaged_power_total << ',' << m.chattering.hf_power_share_total << ','
-       << applied(m, ChatteringMeasure::applied_torque_variation) << ','
-       << applied(m, ChatteringMeasure::applied_averaged_power) << ','
+       << chattering_value(m, ChatteringMeasure::applied_torque_variation) << ','
+       << chattering_value(m, ChatteringMeasure::applied_averaged_power) << ','
        << (m.applied ? m.applied->hf_power_share_total : m.chattering.hf_power_share_total) << '\n';
   }
   return os.str();
@@ -132,8 +130,8 @@ std::vector<Summary> summarise(const std::vector<Row>& rows) {
         const Metrics& m = rows[i + step * G + g].run.metrics;
         ++s.groups;
         s.tool_rms_mm += 1e3 * m.tool_rms;
-        s.tv_applied += applied(m, ChatteringMeasure::applied_torque_variation);
-        s.ap_applied += applied(m, ChatteringMeasure::applied_averaged_power);
+        s.tv_applied += chattering_value(m, ChatteringMeasure::applied_torque_variation);
+        s.ap_applied += chattering_value(m, ChatteringMeasure::applied_averaged_power);
         s.ap_command += m.chattering.averaged_power_total;
       }
       if (s.groups > 0)

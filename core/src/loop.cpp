@@ -148,7 +148,7 @@ const Vec6& Transport::at(int age) const {
   return queue_[static_cast<std::size_t>(slot)];
 }
 
-const Vec6& Transport::push(const Vec6& command) {
+void Transport::push(const Vec6& command) {
   const Vec6& previous = at(0);
   Vec6 shaped = command;
   if (rate_) {
@@ -156,10 +156,8 @@ const Vec6& Transport::push(const Vec6& command) {
     for (int i = 0; i < kDof; ++i)
       shaped[i] = std::min(std::max(command[i], previous[i] - step), previous[i] + step);
   }
-  Vec6& slot = queue_[static_cast<std::size_t>(pushed_ % static_cast<long>(queue_.size()))];
-  slot = shaped;
+  queue_[static_cast<std::size_t>(pushed_ % static_cast<long>(queue_.size()))] = shaped;
   ++pushed_;
-  return slot;
 }
 
 }  // namespace smctune

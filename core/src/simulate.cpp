@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "smctune/json_io.hpp"
 #include "smctune/dynamics.hpp"
+#include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 

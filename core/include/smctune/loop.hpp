@@ -126,8 +126,8 @@ class Transport {
  public:
   /// `hold`: the torque before the first command takes effect (and the rate limiter's previous).
   Transport(const LoopProfile& loop, double period, const Vec6& hold);
-  /// Pushes the (saturated) command of sample k; returns the rate-limited one.
-  const Vec6& push(const Vec6& command);
+  /// Pushes the (saturated) command of sample k, rate-limited.
+  void push(const Vec6& command);
   /// The fraction of the period [s] during which the older command still acts (0: one segment).
   double split() const { return split_; }
   /// Torque held on [t_k, t_k + split) (older) and on [t_k + split, t_{k+1}) (newer), after push(k).
