@@ -338,16 +338,7 @@ int run_optimise(const OptimiseArgs& args) {
 }
 
 int run_verify(const VerifyArgs& args) {
-  const json doc = read_json_file(args.file);
-  // what kind of result: its "study" key (a plain tuned result has none)
-  const std::string study = doc.is_object() && doc.contains("study") && doc.at("study").is_string()
-                                ? doc.at("study").get<std::string>() : "";
-  VerifyReport report;
-  if (study.empty()) report = verify_tuned_result(doc, args.file, args.rel_tol, args.threads);
-  else if (study == "seeds") report = verify_seed_summary(doc, args.file, args.rel_tol, args.threads);
-  else if (study == "pareto") report = verify_pareto_result(doc, args.file, args.rel_tol, args.threads);
-  else if (study == "pick") report = verify_picked_point(doc, args.file, args.rel_tol, args.threads);
-  else throw InputError(args.file + ": study: unknown kind of result (seeds, pareto, pick or none) (got \"" + study + "\")");
+  const VerifyReport report = verify_result(read_json_file(args.file), args.file, args.rel_tol, args.threads);
   for (const std::string& m : report.mismatches) std::printf("MISMATCH %s\n", m.c_str());
   if (!report.mismatches.empty()) {
     std::printf("verify: %zu recorded value%s did not reproduce (relative tolerance %g)\n",

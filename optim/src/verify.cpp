@@ -326,4 +326,14 @@ VerifyReport verify_picked_point(const json& doc, const std::string& source, dou
   return report;
 }
 
+VerifyReport verify_result(const json& doc, const std::string& source, double rel_tol, int threads) {
+  const std::string study = doc.is_object() && doc.contains("study") && doc.at("study").is_string()
+                                ? doc.at("study").get<std::string>() : "";
+  if (study.empty()) return verify_tuned_result(doc, source, rel_tol, threads);
+  if (study == "seeds") return verify_seed_summary(doc, source, rel_tol, threads);
+  if (study == "pareto") return verify_pareto_result(doc, source, rel_tol, threads);
+  if (study == "pick") return verify_picked_point(doc, source, rel_tol, threads);
+  fail(source, "study", "is an unknown kind of result (seeds, pareto, pick or none)", format_json(doc.at("study")));
+}
+
 }  // namespace smctune

@@ -3,6 +3,7 @@
 # .ci/fuzz builds them in build-fuzz/).
 add_library(smctune_fuzz_targets STATIC targets.cpp)
 target_link_libraries(smctune_fuzz_targets PUBLIC smctune::core smctune::optim)
+target_compile_definitions(smctune_fuzz_targets PRIVATE SMCTUNE_FUZZ_SUPPORT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/support")
 smctune_warnings(smctune_fuzz_targets)
 
 add_executable(fuzz_replay replay.cpp)
@@ -14,7 +15,7 @@ set_tests_properties(fuzz.CorpusReplayAcceptsOrRejectsEveryStoredInput PROPERTIE
                      ENVIRONMENT "TMPDIR=${CMAKE_CURRENT_BINARY_DIR}")
 
 if(SMCTUNE_FUZZ)
-  foreach(target robot gains experiment job pareto-job robustness-set checkpoint pareto-checkpoint)
+  foreach(target robot gains experiment job pareto-job robustness-set checkpoint pareto-checkpoint result)
     add_executable(fuzz_${target} fuzz_main.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE SMCTUNE_FUZZ_TARGET="${target}")
     target_link_libraries(fuzz_${target} PRIVATE smctune_fuzz_targets)

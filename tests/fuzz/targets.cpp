@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -17,6 +18,7 @@
 #include "smctune/pareto.hpp"
 #include "smctune/robustness.hpp"
 #include "smctune/tuning.hpp"
+#include "smctune/verify.hpp"
 
 namespace smctune::fuzz {
 namespace {
@@ -168,6 +170,76 @@ void pareto_checkpoint(const std::uint8_t* d, std::size_t n) {
   });
 }
 
+// verify FILE (experiments/optimise.cpp): a tuned result, a seed summary, a Pareto result or a
+// picked point. Verifying reruns the result's simulations; an input whose reruns would take more
+// than kVerifyWork integrator steps is read no further, so that every input takes milliseconds
+// (the shipped seeds take 2,000-5,000). A seed summary names its runs' result files in its own
+// folder: tests/fuzz/support/result/ is copied next to the input.
+constexpr double kVerifyWork = 20000;
+
+// Integrator steps one evaluation of `list` takes (periods x steps per period, an estimate).
+double scenario_work(const std::vector<ScenarioSpec>& list) {
+  double work = 0;
+  for (const ScenarioSpec& s : list) {
+    if (!s.base) continue;
+    const Experiment& e = *s.base;
+    const ModelSpec& plant = s.plant ? *s.plant : e.plant;
+    double steps = e.sim.integrator.method == IntegratorMethod::adaptive ? 50.0 : e.sim.integrator.substeps;
+    if (plant.engine == PlantEngine::mujoco || e.plant.engine == PlantEngine::mujoco)
+      steps = std::max(steps, 4 * e.reference.dt / std::min(plant.mujoco.timestep, e.plant.mujoco.timestep));
+    work += s.duration.value_or(e.reference.duration) / e.reference.dt * steps;
+  }
+  return work;
+}
+
+std::size_t entries(const json& doc, const char* key) {
+  return doc.is_object() && doc.contains(key) && doc.at(key).is_array() ? doc.at(key).size() : 0;
+}
+
+// The integrator steps verify would take, or 0 where the result is malformed before any rerun
+// (verify itself then reports it).
+double verify_work(const json& doc, const std::string& path) {
+  if (!doc.is_object()) return 0;
+  const json study = doc.value("study", json());
+  try {
+    if (study.is_null() || !study.is_string()) {  // a tuned result: each stage (and its polish check), start, tuned
+      const JobConfig job = job_from_json(doc.at("job"), path);
+      const double p = static_cast<double>(job.space.size());
+      return (static_cast<double>(entries(doc, "stages")) * (2 * p + 1) + 3) *
+             (scenario_work(job.cost.scenarios) + scenario_work(job.cost.held_out));
+    }
+    if (study == "seeds") return static_cast<double>(entries(doc, "runs")) * kVerifyWork / 4;
+    const bool pick = study == "pick";
+    const ParetoJob job = pareto_job_from_json(pick ? doc.at("pareto").at("job") : doc.at("job"), path);
+    double points = pick ? 2 : static_cast<double>(entries(doc, "marks"));
+    if (!pick && doc.contains("controllers") && doc.at("controllers").is_array())
+      for (const json& c : doc.at("controllers"))
+        points += 1 + static_cast<double>(entries(c, "front") + entries(c, "epsilon"));
+    return points * (scenario_work(job.scenarios) + scenario_work(job.held_out));
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+void copy_support_files(const std::string& to) {
+  static const bool copied = [&] {
+    namespace fs = std::filesystem;
+    for (const fs::directory_entry& f : fs::directory_iterator(SMCTUNE_FUZZ_SUPPORT_DIR "/result"))
+      fs::copy_file(f.path(), fs::path(to).parent_path() / f.path().filename(), fs::copy_options::overwrite_existing);
+    return true;
+  }();
+  (void)copied;
+}
+
+void result(const std::uint8_t* d, std::size_t n) {
+  write_input(d, n);
+  copy_support_files(input_path());
+  accept_or_input_error(input_path(), [](const std::string& p) {
+    const json doc = read_json_file(p);
+    if (verify_work(doc, p) <= kVerifyWork) verify_result(doc, p, 1e-9, 1);
+  });
+}
+
 }  // namespace
 
 const NamedTarget kTargets[] = {
@@ -179,6 +251,7 @@ const NamedTarget kTargets[] = {
     {"robustness-set", robustness_set},
     {"checkpoint", checkpoint},
     {"pareto-checkpoint", pareto_checkpoint},
+    {"result", result},
 };
 const std::size_t kTargetCount = sizeof kTargets / sizeof kTargets[0];
 

@@ -45,4 +45,8 @@ VerifyReport verify_pareto_result(const nlohmann::json& doc, const std::string& 
 /// A point picked from a front (`smctune pick`): evaluated again on its job's scenarios.
 VerifyReport verify_picked_point(const nlohmann::json& doc, const std::string& source, double rel_tol, int threads);
 
+/// Any result, by its "study" key ("seeds", "pareto", "pick"; none: a tuned result), as `smctune
+/// verify` reads it: one of the four above. An unknown study is an InputError naming `source`.
+VerifyReport verify_result(const nlohmann::json& doc, const std::string& source, double rel_tol, int threads);
+
 }  // namespace smctune
