@@ -84,6 +84,14 @@ smctune_cli_test(AblationRejectsAProfileWithoutItsExperiments 2 CMD ablation --p
   ERR "--profile ideal: rate_hz: the ablation needs the profile's rate")
 smctune_test(test_metrics test_metrics.cpp)
 
+# results written by the binary before the serialisation renovation still verify
+# (tests/fixtures/results-1f702ad/README.md)
+set(fixtures ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/results-1f702ad)
+smctune_cli_test(FixtureResultsOf1f702adStillVerifyTuned 0 CMD verify ${fixtures}/fixture-tune.tuned.json OUT "reproduces")
+smctune_cli_test(FixtureResultsOf1f702adStillVerifySeeds 0 CMD verify ${fixtures}/fixture-tune.seeds.json OUT "reproduces")
+smctune_cli_test(FixtureResultsOf1f702adStillVerifyPareto 0 CMD verify ${fixtures}/fixture-pareto.pareto.json OUT "reproduces")
+smctune_cli_test(FixtureResultsOf1f702adStillVerifyPick 0 CMD verify ${fixtures}/fixture-pareto.pick.json OUT "reproduces")
+
 smctune_test(test_trajectory test_trajectory.cpp)
 smctune_test(test_trig test_trig.cpp)
 smctune_test(test_control test_control.cpp)
