@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "smctune/provenance.hpp"
 #include "smctune/ranks.hpp"
 #include "smctune/study.hpp"

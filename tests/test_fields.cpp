@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -190,6 +193,134 @@ TEST(Fields, WhereBuildsPathsAndChecksRanges) {
     EXPECT_STREQ(e.what(), "f.json: x.y: must be in (0, 1] (got 2)");
   }
   EXPECT_NO_THROW(Where("f.json", "x").check_range(1, 0, 1, true));
+}
+
+// ---- containers and variants ---------------------------------------------------------------------
+
+struct Uniform {
+  static constexpr const char* kVariantKey = "distribution";
+  static constexpr const char* kTag = "uniform";
+  double min = 0, max = 1;
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("min", s.min);
+    a("max", s.max);
+  }
+};
+struct Normal {
+  static constexpr const char* kVariantKey = "distribution";
+  static constexpr const char* kTag = "normal";
+  double mean = 0, sd = 1;
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("mean", s.mean);
+    a("sd", s.sd);
+  }
+};
+using Draw = std::variant<double, Uniform, Normal>;
+using Shape = std::variant<Uniform, Normal>;  // no plain alternative
+
+struct Lists {
+  std::vector<double> xs;
+  std::vector<Inner> inners;
+  std::map<std::string, int> counts;
+  std::map<std::string, Inner> named;
+  Draw draw = 0.0;
+  std::vector<Draw> draws;
+  std::optional<Shape> shape;
+  std::optional<std::vector<Colour>> colours;
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("xs", s.xs);
+    a("inners", s.inners);
+    a("counts", s.counts);
+    a("named", s.named);
+    a("draw", s.draw);
+    a("draws", s.draws);
+    a("shape", s.shape);
+    a("colours", s.colours);
+  }
+};
+
+const json kLists = json::parse(R"({
+  "xs": [1, 2.5, -3], "inners": [{"x": 1, "n": 2}, {"x": 3, "n": 4}], "counts": {"a": 1, "b": 2},
+  "named": {"left": {"x": 0.5, "n": 1}}, "draw": {"distribution": "normal", "mean": 2, "sd": 0.5},
+  "draws": [0.25, {"distribution": "uniform", "min": -1, "max": 1}], "shape": {"distribution": "uniform", "min": 2, "max": 3},
+  "colours": ["red", "blue"]})");
+
+std::string lists_error(const json& doc, Presence presence = Presence::optional) {
+  Lists l;
+  try {
+    read_fields(doc, Where("f.json"), l, presence);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Fields, ReadsVectorsMapsAndVariantsFromHandWrittenJson) {
+  Lists l;
+  read_fields(kLists, Where("f.json"), l, Presence::required);
+  EXPECT_EQ(l.xs, (std::vector<double>{1, 2.5, -3}));
+  ASSERT_EQ(l.inners.size(), 2u);
+  EXPECT_EQ(l.inners[1].x, 3);
+  EXPECT_EQ(l.inners[1].n, 4);
+  EXPECT_EQ(l.counts, (std::map<std::string, int>{{"a", 1}, {"b", 2}}));
+  EXPECT_EQ(l.named.at("left").x, 0.5);
+  ASSERT_TRUE(std::holds_alternative<Normal>(l.draw));
+  EXPECT_EQ(std::get<Normal>(l.draw).mean, 2);
+  EXPECT_EQ(std::get<Normal>(l.draw).sd, 0.5);
+  ASSERT_EQ(l.draws.size(), 2u);
+  EXPECT_EQ(std::get<double>(l.draws[0]), 0.25);  // a number is the plain alternative
+  EXPECT_EQ(std::get<Uniform>(l.draws[1]).min, -1);
+  ASSERT_TRUE(l.shape);
+  EXPECT_EQ(std::get<Uniform>(*l.shape).max, 3);
+  EXPECT_EQ(*l.colours, (std::vector<Colour>{Colour::red, Colour::blue}));
+  // and writes them back as they were
+  EXPECT_EQ(json::parse(to_json_fields(l).dump()), kLists);
+}
+
+TEST(Fields, AVariantKeepsTheBaseOfItsOwnAlternativeOnly) {
+  Lists l;
+  l.draw = Normal{5, 2};
+  read_fields(json::parse(R"({"draw": {"distribution": "normal", "mean": 1}})"), Where("f.json"), l);
+  EXPECT_EQ(std::get<Normal>(l.draw).sd, 2);  // the same alternative: a missing key keeps its value
+  read_fields(json::parse(R"({"draw": {"distribution": "uniform", "max": 4}})"), Where("f.json"), l);
+  EXPECT_EQ(std::get<Uniform>(l.draw).min, 0);  // another one starts from its defaults
+  EXPECT_EQ(std::get<Uniform>(l.draw).max, 4);
+}
+
+TEST(Fields, ContainerAndVariantMessagesNameTheElement) {
+  EXPECT_EQ(lists_error(json::parse(R"({"xs": 1})")), "f.json: xs: must be an array (got 1)");
+  EXPECT_EQ(lists_error(json::parse(R"({"xs": [1, "a"]})")), "f.json: xs[1]: must be a number (got \"a\")");
+  EXPECT_EQ(lists_error(json::parse(R"({"inners": [{"x": 1}, {"y": 2}]})")),
+            "f.json: inners[1].y: unknown key (allowed: x, n) (got 2)");
+  EXPECT_EQ(lists_error(json::parse(R"({"counts": [1]})")), "f.json: counts: must be an object (got [1])");
+  EXPECT_EQ(lists_error(json::parse(R"({"counts": {"a": 1.5}})")), "f.json: counts.a: must be an integer (got 1.5)");
+  EXPECT_EQ(lists_error(json::parse(R"({"draw": "x"})")),
+            "f.json: draw: must be a number or an object with \"distribution\": uniform, normal (got \"x\")");
+  EXPECT_EQ(lists_error(json::parse(R"({"shape": 1})")),
+            "f.json: shape: must be an object with \"distribution\": uniform, normal (got 1)");
+  EXPECT_EQ(lists_error(json::parse(R"({"draw": {"min": 1}})")),
+            "f.json: draw.distribution: is required (valid: uniform, normal) (got nothing)");
+  EXPECT_EQ(lists_error(json::parse(R"({"draw": {"distribution": "cauchy"}})")),
+            "f.json: draw.distribution: unknown distribution (valid: uniform, normal) (got \"cauchy\")");
+  EXPECT_EQ(lists_error(json::parse(R"({"draws": [{"distribution": "uniform", "mean": 1}]})")),
+            "f.json: draws[0].mean: unknown key (allowed: distribution, min, max) (got 1)");
+  EXPECT_EQ(lists_error(json::parse(R"({"draw": {"distribution": "normal"}})")),
+            "f.json: draw.mean: is required (got nothing)");
+  EXPECT_EQ(lists_error(json::parse(R"({"colours": ["red", "teal"]})")),
+            "f.json: colours[1]: must be \"red\", \"green\" or \"blue\" (got \"teal\")");
+  // a result file needs the containers too, and every key of each element
+  json missing = kLists;
+  missing.erase("counts");
+  EXPECT_EQ(lists_error(missing, Presence::required), "f.json: counts: is required (got nothing)");
+  missing = kLists;
+  missing["draws"][1].erase("max");
+  EXPECT_EQ(lists_error(missing, Presence::required), "f.json: draws[1].max: is required (got nothing)");
 }
 
 TEST(Fields, EnumTablesNameEveryValue) {

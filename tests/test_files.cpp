@@ -11,6 +11,7 @@
 
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 
 using namespace smctune;
 namespace fs = std::filesystem;

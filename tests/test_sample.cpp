@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/json_io.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/model.hpp"
 #include "smctune/sample.hpp"
 #include "smctune/robustness.hpp"
@@ -35,10 +36,14 @@ json block() {
   })");
 }
 
-std::vector<ScenarioSpec> expand(const json& b) {
-  const json doc = {{"scenarios", json::array({json{{"sample", b}}})}};  // the reader keeps a reference
-  return scenario_list_from_json(JsonReader(doc, "set.json"), "scenarios", true);
+/// A scenario list as a file's "scenarios" reads it.
+std::vector<ScenarioSpec> read_list(const json& list, const std::string& file) {
+  std::vector<ScenarioSpec> out;
+  read_value(list, Where(file) / "scenarios", scenario_list(out));
+  return out;
 }
+
+std::vector<ScenarioSpec> expand(const json& b) { return read_list(json::array({json{{"sample", b}}}), "set.json"); }
 
 std::string error_of(const std::function<void(json&)>& edit) {
   json b = block();
@@ -102,8 +107,7 @@ TEST(Sample, ARecordedBlockExpandsToTheSameScenarios) {
   const std::vector<ScenarioSpec> s = expand(block());
   const json recorded = scenario_list_json(s);
   ASSERT_EQ(recorded.size(), 1u);  // the block once, not its 16 scenarios
-  const json doc = {{"scenarios", recorded}};
-  const std::vector<ScenarioSpec> again = scenario_list_from_json(JsonReader(doc, "result.json"), "scenarios", true);
+  const std::vector<ScenarioSpec> again = read_list(recorded, "result.json");
   ASSERT_EQ(again.size(), s.size());
   EXPECT_EQ(sample_draws_json(again), sample_draws_json(s));
   EXPECT_EQ(scenario_list_json(again), recorded);
@@ -113,9 +117,11 @@ TEST(Sample, EnginesAreDrawnFromTheListAndOthersKeepTheBasePlant) {
   json b = block();
   b["engines"] = json::array({"smctune", "mujoco"});
   std::size_t mujoco = 0;
-  for (const ScenarioSpec& s : expand(b)) mujoco += s.plant->engine == PlantEngine::mujoco;
+  const std::vector<ScenarioSpec> drawn = expand(b);
+  for (const ScenarioSpec& s : drawn) mujoco += s.plant->engine == PlantEngine::mujoco;
   EXPECT_GT(mujoco, 0u);
   EXPECT_LT(mujoco, 16u);
+  EXPECT_EQ(scenario_list_json(drawn).at(0).at("sample").at("engines"), b.at("engines"));  // recorded by name
   const json plain = {{"count", 2}, {"experiment", "circle-uniform"}};  // nothing drawn
   const std::vector<ScenarioSpec> s = expand(plain);
   EXPECT_EQ(s[0].plant->mass_scale, 1.0);
@@ -124,17 +130,17 @@ TEST(Sample, EnginesAreDrawnFromTheListAndOthersKeepTheBasePlant) {
 }
 
 TEST(Sample, NormalDrawsHaveTheirMeanAndSpread) {
-  SampleDistribution d;
-  d.kind = SampleDistribution::Kind::normal;
-  d.mean = 2;
-  d.sd = 0.5;
-  d.min = -100;
-  d.max = 100;
+  NormalDraw normal;
+  normal.mean = 2;
+  normal.sd = 0.5;
+  normal.min = -100;
+  normal.max = 100;
+  const SampleDistribution d = normal;
   std::mt19937_64 rng(1);
   const int n = 20000;
   double sum = 0, sq = 0;
   for (int i = 0; i < n; ++i) {
-    const double x = d.draw(rng);
+    const double x = draw(d, rng);
     sum += x;
     sq += x * x;
   }
@@ -278,8 +284,7 @@ TEST(Sample, ABlockTakesALoopProfileThatEveryScenarioRunsAndTheRecordKeeps) {
     ASSERT_TRUE(sc.loop);
     EXPECT_EQ(sc.loop->latency, 2e-3);
   }
-  const json doc = {{"scenarios", scenario_list_json(s)}};
-  const std::vector<ScenarioSpec> again = scenario_list_from_json(JsonReader(doc, "result.json"), "scenarios", true);
+  const std::vector<ScenarioSpec> again = read_list(scenario_list_json(s), "result.json");
   ASSERT_TRUE(again[2].loop);
   EXPECT_EQ(again[2].loop->encoder_bits, 16);
   // the runs use it: measured columns, and a latency the ideal loop does not have

@@ -7,6 +7,7 @@
 #include "smctune/fields.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
@@ -39,11 +40,14 @@ RobotParams ModelSpec::resolve(const Where& at) const {
   return p;
 }
 
-PlantEngine plant_engine_from_json(const json& v, const Where& at) {
+void read_value(const json& v, const Where& at, PlantEngine& out) {
   std::string name;
   read_value(v, at, name);
   for (const EnumName<PlantEngine>& e : kPlantEngines)
-    if (name == e.name) return e.value;
+    if (name == e.name) {
+      out = e.value;
+      return;
+    }
   at.fail("unknown plant engine (valid: smctune, mujoco)", "\"" + name + "\"");
 }
 
@@ -71,7 +75,7 @@ ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base
   }
   if (r.has("armature")) base.armature = r.get_joint_values("armature", Vec6::Zero());
   if (r.has("friction")) base.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
-  if (r.has("engine")) base.engine = plant_engine_from_json(r.node().at("engine"), r.where("engine"));
+  if (r.has("engine")) read_value(r.node().at("engine"), r.where("engine"), base.engine);
   for (const char* key : {"integrator", "timestep"})
     if (r.has(key) && base.engine != PlantEngine::mujoco)
       fail(source, r.field(key),

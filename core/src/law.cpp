@@ -7,6 +7,7 @@
 
 #include "smctune/control.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "laws/model_based.hpp"
 
 namespace smctune {

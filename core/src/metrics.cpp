@@ -137,7 +137,6 @@ Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_
   return c;
 }
 
-void read_value(const json& v, const Where& at, Chattering& out) { read_fields(v, at, out, Presence::required); }
 
 void MetricOptions::validate(const Where& at) const {
   if (!(std::isfinite(tool_band) && tool_band >= 0)) (at / "tool_band").fail("must be finite and >= 0", tool_band);

@@ -11,6 +11,7 @@
 
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 
 namespace smctune {
 namespace {

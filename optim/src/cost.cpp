@@ -81,30 +81,23 @@ double slowest_period(const std::vector<ScenarioSpec>& scenarios) {
   return period > 0 ? period : kBoundsPeriod;
 }
 
-std::vector<ScenarioSpec> scenario_list_from_json(const JsonReader& r, const char* key, bool required) {
-  std::vector<ScenarioSpec> out;
-  if (!r.has(key)) {
-    if (required) r.array(key);  // throws "is required"
-    return out;
-  }
-  const json& a = r.array(key);
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::string field = r.field(key) + "[" + std::to_string(i) + "]";
-    if (a[i].is_object() && a[i].contains("sample")) {
-      const JsonReader entry(a[i], r.source(), field);
-      entry.allow_keys({"sample"});
-      const auto spec = std::make_shared<const SampleSpec>(
-          sample_spec_from_json(a[i].at("sample"), entry.where("sample")));
-      for (ScenarioSpec& s : expand_sample(spec)) out.push_back(std::move(s));
-    } else {
-      out.push_back(read_config(a[i], Where(r.source(), field), ScenarioSpec{}));
+void read_value(const json& v, const Where& at, ScenarioList<std::vector<ScenarioSpec>> f) {
+  if (!v.is_array()) at.fail("must be an array", format_json(v));
+  f.list.clear();
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!(v[i].is_object() && v[i].contains("sample"))) {
+      f.list.push_back(read_config(v[i], at[i], ScenarioSpec{}));
+      continue;
     }
+    for (const auto& item : v[i].items())
+      if (item.key() != "sample") (at[i] / item.key()).fail("unknown key (allowed: sample)", format_json(item.value()));
+    const auto spec = std::make_shared<const SampleSpec>(sample_spec_from_json(v[i].at("sample"), at[i] / "sample"));
+    for (ScenarioSpec& s : expand_sample(spec)) f.list.push_back(std::move(s));
   }
-  if (required && out.empty()) fail(r.source(), r.field(key), "must list at least one scenario", "[]");
-  return out;
 }
 
-json scenario_list_json(const std::vector<ScenarioSpec>& scenarios) {
+json write_value(ScenarioList<const std::vector<ScenarioSpec>> f) {
+  const std::vector<ScenarioSpec>& scenarios = f.list;
   json list = json::array();
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     const ScenarioSpec& s = scenarios[i];
@@ -118,22 +111,14 @@ json scenario_list_json(const std::vector<ScenarioSpec>& scenarios) {
   return list;
 }
 
-CostSpec cost_spec_from_json(const json& node, const Where& at) {
-  const std::string& source = at.file();
-  const JsonReader r(node, at);
-  r.allow_keys({"scenarios", "held_out", "weights", "aggregation", "cvar_alpha"});
-  CostSpec c;
-  c.scenarios = scenario_list_from_json(r, "scenarios", true);
-  c.held_out = scenario_list_from_json(r, "held_out", false);
-  if (r.has("weights")) c.weights = read_config(r.node().at("weights"), r.where("weights"), c.weights);
-  if (r.has("aggregation")) read_value(r.node().at("aggregation"), r.where("aggregation"), c.aggregation);
-  if (r.has("cvar_alpha")) {
-    if (c.aggregation != Aggregation::cvar)
-      fail(source, r.field("cvar_alpha"), "applies to \"aggregation\": \"cvar\" only", format_json(r.node().at("cvar_alpha")));
-    c.weights.cvar_alpha = r.get_number("cvar_alpha");
-    check_range(source, r.field("cvar_alpha"), c.weights.cvar_alpha, 0, 1, true);
-  }
-  return c;
+json scenario_list_json(const std::vector<ScenarioSpec>& scenarios) { return write_value(scenario_list(scenarios)); }
+
+CostSpec cost_spec_from_json(const json& node, const Where& at) { return read_config(node, at, CostSpec{}); }
+
+void CostSpec::validate(const Where& at) const {
+  if (scenarios.empty()) (at / "scenarios").fail("must list at least one scenario", "[]");
+  weights.validate(at / "weights");
+  if (aggregation == Aggregation::cvar) (at / "cvar_alpha").check_range(weights.cvar_alpha, 0, 1, true);
 }
 
 void CostWeights::validate(const Where& at) const {
@@ -145,14 +130,7 @@ void CostWeights::validate(const Where& at) const {
     (at / key).check_range(v, kMinCostScale, kMaxCostScale);
 }
 
-json to_json(const CostSpec& c) {
-  json out = {{"scenarios", scenario_list_json(c.scenarios)},
-          {"held_out", scenario_list_json(c.held_out)},
-          {"weights", to_json_fields(c.weights)},
-          {"aggregation", to_string(c.aggregation)}};
-  if (c.aggregation == Aggregation::cvar) out["cvar_alpha"] = c.weights.cvar_alpha;
-  return out;
-}
+json to_json(const CostSpec& c) { return to_json_fields(c); }
 
 std::size_t cvar_count(double alpha, std::size_t n) {
   const double k = std::ceil(alpha * static_cast<double>(n) - 1e-9);  // 0.25 * 64 is 16, not 17

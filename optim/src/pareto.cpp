@@ -9,6 +9,7 @@
 #include "smctune/files.hpp"
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "smctune/search.hpp"
 
 namespace smctune {
@@ -217,74 +218,44 @@ namespace smctune {
 
 namespace {
 
-json rows_json(const std::vector<std::vector<double>>& rows) {
-  json a = json::array();
-  for (const auto& r : rows) a.push_back(r);
-  return a;
-}
-
-std::vector<std::vector<double>> rows_from_json(const JsonReader& r, const char* key, bool unit) {
-  std::vector<std::vector<double>> rows;
-  const json& a = r.array(key);
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::string f = r.field(key) + "[" + std::to_string(i) + "]";
-    if (!a[i].is_array()) fail(r.source(), f, "must be an array of numbers", format_json(a[i]));
-    std::vector<double> row;
-    for (std::size_t k = 0; k < a[i].size(); ++k) {
-      const double v = r.number_at(a[i][k], f + "[" + std::to_string(k) + "]");
-      if (unit && !(v >= 0 && v <= 1)) fail(r.source(), f + "[" + std::to_string(k) + "]", "must be in [0, 1]", v);
-      row.push_back(v);
-    }
-    rows.push_back(row);
-  }
-  return rows;
+/// Each coordinate of `rows` in [0, 1].
+void check_unit_rows(const ParetoCheckpoint::Rows& rows, const Where& at) {
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t k = 0; k < rows[i].size(); ++k)
+      if (!(rows[i][k] >= 0 && rows[i][k] <= 1)) at[i][k].fail("must be in [0, 1]", rows[i][k]);
 }
 
 }  // namespace
 
-json to_json(const ParetoCheckpoint& c) {
-  json finished = json::array();
-  for (const ParetoCheckpoint::Finished& f : c.finished)
-    finished.push_back({{"front_u", rows_json(f.front_u)}, {"generations", f.generations},
-                        {"evaluations", f.evaluations}, {"eps", f.eps}, {"eps_evaluations", f.eps_evaluations},
-                        {"eps_u", rows_json(f.eps_u)}});
-  return {{"finished", finished},         {"generation", c.generation},
-          {"evaluations", c.evaluations}, {"seconds", c.seconds},
-          {"population_u", rows_json(c.population_u)}, {"population_f", rows_json(c.population_f)},
-          {"archive_u", rows_json(c.archive_u)}};
-}
+json to_json(const ParetoCheckpoint& c) { return to_json_fields(c); }
 
 ParetoCheckpoint pareto_checkpoint_from_json(const json& node, const std::string& source) {
-  const JsonReader r(node, source, "checkpoint");
-  r.allow_keys({"finished", "generation", "evaluations", "seconds", "population_u", "population_f", "archive_u"});
   ParetoCheckpoint c;
-  const json& fin = r.array("finished");
-  for (std::size_t i = 0; i < fin.size(); ++i) {
-    const JsonReader f(fin[i], source, r.field("finished") + "[" + std::to_string(i) + "]");
-    f.allow_keys({"front_u", "generations", "evaluations", "eps", "eps_evaluations", "eps_u"});
-    ParetoCheckpoint::Finished one;
-    one.front_u = rows_from_json(f, "front_u", true);
-    one.generations = static_cast<int>(f.get_integer_in("generations", 0, 0, 100000));
-    one.evaluations = static_cast<long>(f.get_integer_in("evaluations", 0, 0, 1000000000000LL));
-    for (const json& e : f.array("eps")) one.eps.push_back(f.number_at(e, f.field("eps")));
-    for (const json& e : f.array("eps_evaluations")) {
-      if (!e.is_number_integer() || e.get<long long>() < 0) fail(source, f.field("eps_evaluations"), "must be counts", format_json(e));
-      one.eps_evaluations.push_back(e.get<long>());
-    }
-    one.eps_u = rows_from_json(f, "eps_u", true);
-    if (one.eps_u.size() != one.eps.size() || one.eps_evaluations.size() != one.eps.size())
-      fail(source, f.field("eps_u"), "must have one entry per level", std::to_string(one.eps_u.size()));
-    c.finished.push_back(one);
-  }
-  c.generation = static_cast<int>(r.get_integer_in("generation", 0, 0, 100000));
-  c.evaluations = static_cast<long>(r.get_integer_in("evaluations", 0, 0, 1000000000000LL));
-  c.seconds = r.get_number("seconds");
-  c.population_u = rows_from_json(r, "population_u", true);
-  c.population_f = rows_from_json(r, "population_f", false);
-  c.archive_u = rows_from_json(r, "archive_u", true);
-  if (c.population_f.size() != c.population_u.size())
-    fail(source, r.field("population_f"), "must have one row per individual", std::to_string(c.population_f.size()));
+  const Where at(source, "checkpoint");
+  read_fields(node, at, c, Presence::required);
+  c.validate(at);
   return c;
+}
+
+void ParetoCheckpoint::validate(const Where& at) const {
+  for (std::size_t i = 0; i < finished.size(); ++i) {
+    const Finished& f = finished[i];
+    const Where fi = (at / "finished")[i];
+    check_unit_rows(f.front_u, fi / "front_u");
+    (fi / "generations").check_range(f.generations, 0, 100000);
+    (fi / "evaluations").check_range(static_cast<double>(f.evaluations), 0, 1e12);
+    for (std::size_t k = 0; k < f.eps_evaluations.size(); ++k)
+      if (f.eps_evaluations[k] < 0) (fi / "eps_evaluations")[k].fail("must be >= 0", static_cast<double>(f.eps_evaluations[k]));
+    check_unit_rows(f.eps_u, fi / "eps_u");
+    if (f.eps_u.size() != f.eps.size() || f.eps_evaluations.size() != f.eps.size())
+      (fi / "eps_u").fail("must have one entry per level", std::to_string(f.eps_u.size()));
+  }
+  (at / "generation").check_range(generation, 0, 100000);
+  (at / "evaluations").check_range(static_cast<double>(evaluations), 0, 1e12);
+  check_unit_rows(population_u, at / "population_u");
+  check_unit_rows(archive_u, at / "archive_u");
+  if (population_f.size() != population_u.size())
+    (at / "population_f").fail("must have one row per individual", std::to_string(population_f.size()));
 }
 
 }  // namespace smctune

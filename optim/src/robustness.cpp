@@ -8,43 +8,26 @@
 
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/fields.hpp"
 
 namespace smctune {
 
 using nlohmann::json;
 
 RobustnessSet robustness_set_from_json(const json& doc, const std::string& source) {
-  const JsonReader r(doc, source);
-  r.allow_keys({"name", "note", "scenarios", "weights", "bootstrap"});
-  RobustnessSet s;
+  RobustnessSet s = read_config(doc, Where(source), RobustnessSet{});
   s.source = source;
-  s.name = r.get_string("name", s.name);
-  check_file_name(s.name, Where(source, "name"));
-  // scenarios and weights as a job's cost reads them (one parser, the same messages)
-  json cost = {{"scenarios", r.has("scenarios") ? r.node().at("scenarios") : json()}};
-  if (r.has("weights")) cost["weights"] = r.node().at("weights");
-  const CostSpec c = cost_spec_from_json(cost, Where(source));
-  s.scenarios = c.scenarios;
-  s.weights = c.weights;
-  if (r.has("bootstrap")) {
-    const JsonReader b = r.object("bootstrap");
-    b.allow_keys({"seed", "resamples"});
-    s.bootstrap_seed = b.get_seed("seed", s.bootstrap_seed);
-    s.bootstrap_resamples = static_cast<int>(b.get_integer_in("resamples", s.bootstrap_resamples, 100, 100000));
-  }
   return s;
 }
 
-json to_json(const RobustnessSet& s) {
-  CostSpec c;
-  c.scenarios = s.scenarios;
-  c.weights = s.weights;
-  const json cost = to_json(c);
-  return {{"name", s.name},
-          {"scenarios", cost.at("scenarios")},
-          {"weights", cost.at("weights")},
-          {"bootstrap", {{"seed", s.bootstrap_seed}, {"resamples", s.bootstrap_resamples}}}};
+void RobustnessSet::validate(const Where& at) const {
+  check_file_name(name, at / "name");
+  if (scenarios.empty()) (at / "scenarios").fail("must list at least one scenario", "[]");
+  weights.validate(at / "weights");
+  (at / "bootstrap" / "resamples").check_range(bootstrap_resamples, 100, 100000);
 }
+
+json to_json(const RobustnessSet& s) { return to_json_fields(s); }
 
 const std::vector<std::string>& robustness_metric_names() {
   static const std::vector<std::string> names = {

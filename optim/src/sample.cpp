@@ -38,194 +38,144 @@ std::mt19937_64 stream(std::uint64_t seed, std::size_t index, Stream field) {
 }
 
 
-SampleDistribution distribution_from_json(const json& v, const std::string& source, const std::string& field,
-                                          Domain d) {
-  SampleDistribution s;
-  if (v.is_number()) {
-    read_value(v, Where(source, field), s.value);
-    check_range(source, field, s.value, d.lo, d.hi);
-    return s;
-  }
-  if (!v.is_object())
-    fail(source, field, "must be a number or {\"distribution\": \"uniform\" | \"normal\", ...}", format_json(v));
-  const std::string prefix = field;
-  const JsonReader r(v, source, prefix);
-  const std::string kind = r.get_string("distribution");
-  const auto sub = [&](const char* key) { return prefix + "." + key; };
-  if (kind == "uniform") {
-    r.allow_keys({"distribution", "min", "max"});
-    s.kind = SampleDistribution::Kind::uniform;
-    s.min = r.get_number("min");
-    s.max = r.get_number("max");
-  } else if (kind == "normal") {
-    r.allow_keys({"distribution", "mean", "sd", "min", "max"});
-    s.kind = SampleDistribution::Kind::normal;
-    s.mean = r.get_number("mean");
-    check_range(source, sub("mean"), s.mean, d.lo, d.hi);
-    s.sd = r.get_number("sd");
-    check_range(source, sub("sd"), s.sd, 0, d.hi - d.lo, true);
-    s.min = r.get_number("min", d.lo);
-    s.max = r.get_number("max", d.hi);
+/// `d` within its field's domain: a fixed value inside it, a range inside it and not empty, a
+/// normal's mean inside it and its sd in (0, the domain's width].
+void check_distribution(const SampleDistribution& d, const Where& at, Domain dom) {
+  if (const double* v = std::get_if<double>(&d)) return at.check_range(*v, dom.lo, dom.hi);
+  double min = 0, max = 0;
+  if (const UniformDraw* u = std::get_if<UniformDraw>(&d)) {
+    min = u->min;
+    max = u->max;
   } else {
-    fail(source, sub("distribution"), "unknown distribution (valid: uniform, normal)", format_json(r.node().at("distribution")));
+    const NormalDraw& n = std::get<NormalDraw>(d);
+    (at / "mean").check_range(n.mean, dom.lo, dom.hi);
+    (at / "sd").check_range(n.sd, 0, dom.hi - dom.lo, true);
+    min = n.min.value_or(dom.lo);
+    max = n.max.value_or(dom.hi);
   }
-  check_range(source, sub("min"), s.min, d.lo, d.hi);
-  check_range(source, sub("max"), s.max, d.lo, d.hi);
-  if (!(s.min < s.max))
-    fail(source, sub("max"), "must be above min (" + format_value(s.min) + "): the range is empty or inverted", s.max);
-  return s;
+  (at / "min").check_range(min, dom.lo, dom.hi);
+  (at / "max").check_range(max, dom.lo, dom.hi);
+  if (!(min < max))
+    (at / "max").fail("must be above min (" + format_value(min) + "): the range is empty or inverted", max);
 }
 
-/// One distribution for every component (drawn independently) or an array of `n`.
-std::vector<SampleDistribution> components_from_json(const JsonReader& r, const char* key, int n, Domain d) {
-  if (!r.has(key)) return {};
-  const json& v = r.node().at(key);
-  std::vector<SampleDistribution> out;
-  if (v.is_array()) {
-    if (v.size() != static_cast<std::size_t>(n))
-      fail(r.source(), r.field(key), "must be one distribution or an array of " + std::to_string(n), format_json(v));
-    for (int i = 0; i < n; ++i)
-      out.push_back(distribution_from_json(v[static_cast<std::size_t>(i)], r.source(),
-                                           r.field(key) + "[" + std::to_string(i) + "]", d));
-  } else {
-    out.assign(static_cast<std::size_t>(n), distribution_from_json(v, r.source(), r.field(key), d));
-  }
-  return out;
-}
-
-json to_json(const SampleDistribution& s) {
-  switch (s.kind) {
-    case SampleDistribution::Kind::fixed: return s.value;
-    case SampleDistribution::Kind::uniform: return {{"distribution", "uniform"}, {"min", s.min}, {"max", s.max}};
-    case SampleDistribution::Kind::normal:
-      return {{"distribution", "normal"}, {"mean", s.mean}, {"sd", s.sd}, {"min", s.min}, {"max", s.max}};
-  }
-  return nullptr;
-}
-
-json components_json(const std::vector<SampleDistribution>& v) {
-  json a = json::array();
-  for (const SampleDistribution& s : v) a.push_back(to_json(s));
-  return a;
+/// Each distribution of a block with its field's domain and its place in the block.
+template <class Spec, class Each>
+void for_each_distribution(Spec& s, const Where& at, Each each) {
+  if (s.mass_scale) each(*s.mass_scale, at / "mass_scale", kMassScale);
+  if (s.payload_mass) each(*s.payload_mass, at / "payload_mass", kPayloadMass);
+  const auto components = [&](auto& c, const char* key, Domain dom) {  // one given: named without an index
+    if (c)
+      for (std::size_t i = 0; i < c->each.size(); ++i) each(c->each[i], c->one ? at / key : (at / key)[i], dom);
+  };
+  components(s.payload_com, "payload_com", kCom);
+  components(s.armature, "armature", kArmature);
+  components(s.viscous_friction, "viscous_friction", kViscous);
+  components(s.coulomb_friction, "coulomb_friction", kCoulomb);
+  components(s.initial_error, "initial_error", kInitialError);
 }
 
 template <int N>
 Eigen::Matrix<double, N, 1> draw_components(const std::vector<SampleDistribution>& d, std::mt19937_64 rng) {
   Eigen::Matrix<double, N, 1> v;
-  for (int i = 0; i < N; ++i) v[i] = d[static_cast<std::size_t>(i)].draw(rng);
+  for (int i = 0; i < N; ++i) v[i] = draw(d[static_cast<std::size_t>(i)], rng);
   return v;
 }
 
 }  // namespace
 
-double SampleDistribution::draw(std::mt19937_64& rng) const {
-  switch (kind) {
-    case Kind::fixed: return value;
-    case Kind::uniform: return min + (max - min) * uniform01(rng);
-    case Kind::normal: {
-      const double u1 = 1.0 - uniform01(rng);  // (0, 1]: the logarithm is finite
-      const double u2 = uniform01(rng);
-      const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);  // Box-Muller
-      return std::clamp(mean + sd * z, min, max);
-    }
+double draw(const SampleDistribution& d, std::mt19937_64& rng) {
+  if (const UniformDraw* u = std::get_if<UniformDraw>(&d)) return u->min + (u->max - u->min) * uniform01(rng);
+  if (const NormalDraw* n = std::get_if<NormalDraw>(&d)) {
+    const double u1 = 1.0 - uniform01(rng);  // (0, 1]: the logarithm is finite
+    const double u2 = uniform01(rng);
+    const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);  // Box-Muller
+    return std::clamp(n->mean + n->sd * z, *n->min, *n->max);
   }
-  return value;
+  return std::get<double>(d);
+}
+
+template <int N>
+void read_value(const json& v, const Where& at, Components<N>& out) {
+  if (v.is_array() && v.size() != static_cast<std::size_t>(N))
+    at.fail("must be one distribution or an array of " + std::to_string(N), format_json(v));
+  out.each.assign(static_cast<std::size_t>(N), SampleDistribution{});
+  out.one = !v.is_array();
+  if (out.one) {
+    read_any(v, at, out.each[0], Presence::optional);
+    out.each.assign(static_cast<std::size_t>(N), out.each[0]);
+    return;
+  }
+  for (std::size_t i = 0; i < v.size(); ++i) read_any(v[i], at[i], out.each[i], Presence::optional);
+}
+
+template <int N>
+json write_value(const Components<N>& c) {
+  return write_any(c.each);
+}
+
+void SampleSpec::validate(const Where& at) const {
+  base.validate(at);
+  (at / "count").check_range(static_cast<double>(count), 1, static_cast<double>(kMaxSampleCount));
+  if (engines && engines->empty()) (at / "engines").fail("must list at least one engine", "[]");
+  for_each_distribution(*this, at, check_distribution);
 }
 
 SampleSpec sample_spec_from_json(const json& node, const Where& at) {
-  const std::string& source = at.file();
-  const JsonReader r(node, at);
-  r.allow_keys({"count", "seed", "experiment", "duration", "steady_after", "disturbance", "plant", "mass_scale",
-                "payload_mass", "payload_com", "armature", "viscous_friction", "coulomb_friction",
-                "initial_error", "disturbance_seeds", "noise_seeds", "engines", "loop"});
   SampleSpec s;
-  json base = json::object();
-  for (const char* key : {"experiment", "duration", "steady_after", "disturbance", "plant", "loop"})
-    if (r.has(key)) base[key] = r.node().at(key);
-  if (!r.has("experiment")) r.get_string("experiment");  // throws "is required"
-  s.base = read_config(base, at, ScenarioSpec{});
-  if (!r.has("count")) r.get_integer("count");  // throws "is required"
-  s.count = static_cast<std::size_t>(r.get_integer_in("count", 0, 1, static_cast<long long>(kMaxSampleCount)));
-  s.seed = r.get_seed("seed", s.seed);
-  if (r.has("mass_scale")) s.mass_scale = distribution_from_json(r.node().at("mass_scale"), source, r.field("mass_scale"), kMassScale);
-  if (r.has("payload_mass"))
-    s.payload_mass = distribution_from_json(r.node().at("payload_mass"), source, r.field("payload_mass"), kPayloadMass);
-  s.payload_com = components_from_json(r, "payload_com", 3, kCom);
-  s.armature = components_from_json(r, "armature", kDof, kArmature);
-  s.viscous_friction = components_from_json(r, "viscous_friction", kDof, kViscous);
-  s.coulomb_friction = components_from_json(r, "coulomb_friction", kDof, kCoulomb);
-  s.initial_error = components_from_json(r, "initial_error", kDof, kInitialError);
-  s.disturbance_seeds = r.get_bool("disturbance_seeds", false);
-  s.noise_seeds = r.get_bool("noise_seeds", false);
-  if (r.has("engines")) {
-    const json& a = r.array("engines");
-    if (a.empty()) fail(source, r.field("engines"), "must list at least one engine", "[]");
-    for (std::size_t i = 0; i < a.size(); ++i) s.engines.push_back(plant_engine_from_json(a[i], r.where("engines")[i]));
-  }
+  read_fields(node, at, s);
+  for_each_distribution(s, at, [](SampleDistribution& d, const Where&, Domain dom) {
+    if (NormalDraw* n = std::get_if<NormalDraw>(&d)) {  // an unset range is the field's whole domain
+      n->min = n->min.value_or(dom.lo);
+      n->max = n->max.value_or(dom.hi);
+    }
+  });
+  s.validate(at);
   return s;
 }
 
-json to_json(const SampleSpec& s) {
-  json j = to_json_fields(s.base);  // experiment (inline), duration, steady_after, disturbance, plant, loop
-  j["count"] = s.count;
-  j["seed"] = s.seed;
-  if (s.mass_scale) j["mass_scale"] = to_json(*s.mass_scale);
-  if (s.payload_mass) j["payload_mass"] = to_json(*s.payload_mass);
-  const std::pair<const char*, const std::vector<SampleDistribution>*> lists[] = {
-      {"payload_com", &s.payload_com}, {"armature", &s.armature}, {"viscous_friction", &s.viscous_friction},
-      {"coulomb_friction", &s.coulomb_friction}, {"initial_error", &s.initial_error}};
-  for (const auto& [key, list] : lists)
-    if (!list->empty()) j[key] = components_json(*list);
-  j["disturbance_seeds"] = s.disturbance_seeds;
-  j["noise_seeds"] = s.noise_seeds;
-  if (!s.engines.empty()) {
-    json e = json::array();
-    for (PlantEngine p : s.engines) e.push_back(to_string(p));
-    j["engines"] = e;
-  }
-  return j;
-}
+json to_json(const SampleSpec& s) { return to_json_fields(s); }
 
 std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>& spec) {
   const SampleSpec& s = *spec;
   std::vector<ScenarioSpec> out;
-  out.reserve(s.count);
+  out.reserve(static_cast<std::size_t>(s.count));
   const ModelSpec base_plant = s.base.plant ? *s.base.plant : s.base.base->plant;
   const RobotParams& set = *base_plant.set;  // resolved where the experiment or plant was parsed
-  for (std::size_t i = 0; i < s.count; ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(s.count); ++i) {
     ScenarioSpec sc = s.base;
     sc.sample = spec;
     sc.sample_index = i;
     ModelSpec p = base_plant;
     if (s.mass_scale) {
       auto rng = stream(s.seed, i, mass_scale_stream);
-      p.mass_scale = s.mass_scale->draw(rng);
+      p.mass_scale = draw(*s.mass_scale, rng);
     }
-    if (s.payload_mass || !s.payload_com.empty()) {
+    if (s.payload_mass || s.payload_com) {
       Payload pl = p.payload ? *p.payload : set.payload;
       if (s.payload_mass) {
         auto rng = stream(s.seed, i, payload_mass_stream);
-        pl.mass = s.payload_mass->draw(rng);
+        pl.mass = draw(*s.payload_mass, rng);
       }
-      if (!s.payload_com.empty()) pl.com = draw_components<3>(s.payload_com, stream(s.seed, i, payload_com_stream));
+      if (s.payload_com) pl.com = draw_components<3>(s.payload_com->each, stream(s.seed, i, payload_com_stream));
       p.payload = pl;
     }
-    if (!s.armature.empty()) p.armature = draw_components<kDof>(s.armature, stream(s.seed, i, armature_stream));
-    if (!s.viscous_friction.empty() || !s.coulomb_friction.empty()) {
+    if (s.armature) p.armature = draw_components<kDof>(s.armature->each, stream(s.seed, i, armature_stream));
+    if (s.viscous_friction || s.coulomb_friction) {
       JointFriction f = p.friction ? *p.friction : set.friction;
-      if (!s.viscous_friction.empty())
-        f.viscous = draw_components<kDof>(s.viscous_friction, stream(s.seed, i, viscous_stream));
-      if (!s.coulomb_friction.empty())
-        f.coulomb = draw_components<kDof>(s.coulomb_friction, stream(s.seed, i, coulomb_stream));
+      if (s.viscous_friction)
+        f.viscous = draw_components<kDof>(s.viscous_friction->each, stream(s.seed, i, viscous_stream));
+      if (s.coulomb_friction)
+        f.coulomb = draw_components<kDof>(s.coulomb_friction->each, stream(s.seed, i, coulomb_stream));
       p.friction = f;
     }
-    if (!s.engines.empty()) {
+    if (s.engines) {
       auto rng = stream(s.seed, i, engine_stream);
-      p.engine = s.engines[static_cast<std::size_t>(uniform01(rng) * static_cast<double>(s.engines.size()))];
+      p.engine = (*s.engines)[static_cast<std::size_t>(uniform01(rng) * static_cast<double>(s.engines->size()))];
     }
     sc.plant = p;
-    if (!s.initial_error.empty())
-      sc.initial_error = draw_components<kDof>(s.initial_error, stream(s.seed, i, initial_error_stream));
+    if (s.initial_error)
+      sc.initial_error = draw_components<kDof>(s.initial_error->each, stream(s.seed, i, initial_error_stream));
     if (s.disturbance_seeds) sc.disturbance_seed = stream(s.seed, i, disturbance_seed_stream)();
     if (s.noise_seeds) sc.noise_seed = stream(s.seed, i, noise_seed_stream)();
     out.push_back(std::move(sc));

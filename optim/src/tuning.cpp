@@ -10,6 +10,7 @@
 
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "smctune/provenance.hpp"
 #include "smctune/fields.hpp"
 #include "smctune/ranks.hpp"
@@ -91,35 +92,22 @@ json to_json(const JobConfig& j) {
   return out;
 }
 
-json to_json(const Checkpoint& c) {
-  return {{"stage", c.stage},          {"stage_evaluations", c.stage_evaluations},
-          {"evaluations", c.evaluations}, {"seconds", c.seconds},
-          {"best_u", vec_json(c.best_u)}, {"best_cost", c.best_cost},
-          {"stages_done", c.stages_done}};
-}
+json to_json(const Checkpoint& c) { return to_json_fields(c); }
 
 Checkpoint checkpoint_from_json(const json& node, const std::string& source) {
-  const JsonReader r(node, source, "checkpoint");
-  r.allow_keys({"stage", "stage_evaluations", "evaluations", "seconds", "best_u", "best_cost", "stages_done"});
   Checkpoint c;
-  c.stage = static_cast<int>(r.get_integer("stage"));
-  c.stage_evaluations = r.get_integer("stage_evaluations");
-  c.evaluations = r.get_integer("evaluations");
-  c.seconds = r.get_number("seconds");
-  const json& u = r.array("best_u");
-  c.best_u.resize(static_cast<Eigen::Index>(u.size()));
-  for (std::size_t i = 0; i < u.size(); ++i)
-    c.best_u[static_cast<Eigen::Index>(i)] = r.number_at(u[i], "checkpoint.best_u[" + std::to_string(i) + "]");
-  c.best_cost = r.get_number("best_cost");
-  for (const json& s : r.array("stages_done")) c.stages_done.push_back(s);
-  if (c.stage < 0) fail(source, "checkpoint.stage", "must be >= 0", c.stage);
-  if (c.stage_evaluations < 0 || c.evaluations < c.stage_evaluations)
-    fail(source, "checkpoint.stage_evaluations", "must be in [0, evaluations]",
-         static_cast<double>(c.stage_evaluations));
-  for (Eigen::Index i = 0; i < c.best_u.size(); ++i)
-    if (!(c.best_u[i] >= 0 && c.best_u[i] <= 1))
-      fail(source, "checkpoint.best_u[" + std::to_string(i) + "]", "must be in [0, 1]", c.best_u[i]);
+  const Where at(source, "checkpoint");
+  read_fields(node, at, c, Presence::required);
+  c.validate(at);
   return c;
+}
+
+void Checkpoint::validate(const Where& at) const {
+  if (stage < 0) (at / "stage").fail("must be >= 0", stage);
+  if (stage_evaluations < 0 || evaluations < stage_evaluations)
+    (at / "stage_evaluations").fail("must be in [0, evaluations]", static_cast<double>(stage_evaluations));
+  for (Eigen::Index i = 0; i < best_u.size(); ++i)
+    if (!(best_u[i] >= 0 && best_u[i] <= 1)) (at / "best_u")[static_cast<std::size_t>(i)].fail("must be in [0, 1]", best_u[i]);
 }
 
 json parameters_json(const GainsSpace& space, const Eigen::VectorXd& x) {

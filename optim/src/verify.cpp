@@ -7,6 +7,7 @@
 
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "smctune/pareto.hpp"
 #include "smctune/study.hpp"
 #include "smctune/tuning.hpp"

@@ -13,6 +13,7 @@
 
 #include "smctune/experiment.hpp"
 #include "smctune/json_io.hpp"
+#include "smctune/json_reader.hpp"
 #include "smctune/law.hpp"
 #include "smctune/model.hpp"
 #include "smctune/pareto.hpp"

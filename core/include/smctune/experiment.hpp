@@ -42,7 +42,7 @@ ModelSpec model_spec_from_json(const nlohmann::json& node, const Where& at, Mode
 /// "params" inline when resolved; "friction" when set, the engine keys when the engine is "mujoco".
 nlohmann::json to_json(const ModelSpec& spec);
 /// A plant engine's name, "smctune" or "mujoco": an InputError at `at` for anything else.
-PlantEngine plant_engine_from_json(const nlohmann::json& v, const Where& at);
+void read_value(const nlohmann::json& v, const Where& at, PlantEngine& out);  ///< "smctune" or "mujoco"
 /// A ModelSpec as a field (fields.hpp): model_spec_from_json over `out`, and to_json.
 void read_value(const nlohmann::json& v, const Where& at, ModelSpec& out);
 nlohmann::json write_value(const ModelSpec& spec);

@@ -16,9 +16,16 @@
 // A field is a number (double; integers of any width, range-checked against the type), a bool, a
 // string, a fixed-size vector (a JSON array of its size), per_joint(v) (one number for all six
 // joints or an array of 6), a 3x3 matrix (three rows), an enum with a name table (enum_names), a
-// struct with its own fields() (a nested object), or std::optional of one of these (written only
-// when set, read only when present); a type of another module adds read_value/write_value
-// overloads (ModelSpec, Algorithm). a.required("key", v) is a key even config files must give;
+// struct with its own fields() (a nested object), a std::vector of any of these (a JSON array), a
+// std::map<std::string, T> (a JSON object), a std::variant (below), a JSON value kept as it is, an
+// Eigen::VectorXd (an array of any length), or std::optional of one of
+// these (written only when set, read only when present); a type of another module adds
+// read_value/write_value overloads (ModelSpec, Algorithm), which win over the generic readers.
+//
+// A variant's alternatives are structs that each name their tag, and all name the same key:
+//   struct Uniform { static constexpr const char* kVariantKey = "distribution", *kTag = "uniform"; ... };
+// {"distribution": "uniform", "min": 0, "max": 1} reads as Uniform. One alternative may be a plain
+// value (a number): a JSON value that is not an object reads as that alternative. a.required("key", v) is a key even config files must give;
 // a.group("key", f) puts fields of the same struct into a nested JSON object. Unknown keys are
 // rejected naming the allowed ones; with Presence::required (result files) every key but the
 // std::optional ones must be there. Every message names a Where (the file and the JSON path).
@@ -26,8 +33,10 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <map>
 #include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -62,6 +71,28 @@ struct HasEnumNames : std::false_type {};
 template <class E>
 struct HasEnumNames<E, std::void_t<decltype(enum_names(E{}))>> : std::true_type {};
 
+template <class T>
+struct IsOptional : std::false_type {};
+template <class T>
+struct IsOptional<std::optional<T>> : std::true_type {};
+template <class T>
+struct IsVector : std::false_type {};
+template <class T, class A>
+struct IsVector<std::vector<T, A>> : std::true_type {};
+template <class T>
+struct IsStringMap : std::false_type {};
+template <class T, class C, class A>
+struct IsStringMap<std::map<std::string, T, C, A>> : std::true_type {};
+template <class T>
+struct IsVariant : std::false_type {};
+template <class... Ts>
+struct IsVariant<std::variant<Ts...>> : std::true_type {};
+
+/// The plain values the generic read_value/write_value below take: numbers, enums, fixed-size
+/// Eigen vectors and matrices.
+template <class T>
+inline constexpr bool kPlainValue = std::is_arithmetic_v<T> || std::is_enum_v<T> || std::is_base_of_v<Eigen::MatrixBase<T>, T>;
+
 // ---- values --------------------------------------------------------------------------------------
 
 void read_value(const nlohmann::json& v, const Where& at, double& out);
@@ -84,7 +115,7 @@ void read_fields(const nlohmann::json& node, const Where& where, T& value, Prese
 template <class T>
 nlohmann::json to_json_fields(const T& value);
 
-template <class T>
+template <class T, std::enable_if_t<kPlainValue<T>, int> = 0>
 void read_value(const nlohmann::json& v, const Where& at, T& out) {
   if constexpr (std::is_same_v<T, std::uint64_t>) {
     out = read_unsigned(v, at);
@@ -94,18 +125,20 @@ void read_value(const nlohmann::json& v, const Where& at, T& out) {
     static_assert(HasEnumNames<T>::value, "an enum field needs an enum_names() table");
     if (!v.is_string()) at.fail("must be " + enum_choices(T{}), format_json(v));
     out = enum_from_string<T>(v.get<std::string>(), at);
+  } else if constexpr (T::RowsAtCompileTime == Eigen::Dynamic) {  // a vector of any length
+    if (!v.is_array()) at.fail("must be an array of numbers", format_json(v));
+    out.resize(static_cast<Eigen::Index>(v.size()));
+    for (Eigen::Index i = 0; i < out.size(); ++i) read_value(v[static_cast<std::size_t>(i)], at[static_cast<std::size_t>(i)], out[i]);
   } else {  // a fixed-size Eigen vector
     const nlohmann::json& a = read_array(v, at, static_cast<std::size_t>(T::RowsAtCompileTime));
     for (Eigen::Index i = 0; i < out.size(); ++i) read_value(a[static_cast<std::size_t>(i)], at[static_cast<std::size_t>(i)], out[i]);
   }
 }
 
-template <class T>
+template <class T, std::enable_if_t<kPlainValue<T> || std::is_same_v<T, std::string>, int> = 0>
 nlohmann::json write_value(const T& v) {
   if constexpr (std::is_enum_v<T>) {
     return enum_name(v);
-  } else if constexpr (HasFields<T>::value) {
-    return to_json_fields(v);
   } else if constexpr (std::is_base_of_v<Eigen::MatrixBase<T>, T>) {
     if constexpr (T::ColsAtCompileTime == 1) return vec_json(v);
     else return mat_json(v);
@@ -117,6 +150,35 @@ template <class V>
 nlohmann::json write_value(PerJoint<V> v) {
   return vec_json(v.value);
 }
+/// A JSON value kept as it is (records whose type is still JSON).
+inline void read_value(const nlohmann::json& v, const Where&, nlohmann::json& out) { out = v; }
+/// (A template on exactly json: a plain overload would take every type json converts from, and
+/// write a std::vector of enums as numbers.)
+template <class J, std::enable_if_t<std::is_same_v<J, nlohmann::json>, int> = 0>
+nlohmann::json write_value(const J& v) {
+  return v;
+}
+
+template <class T>
+struct IsOnlyIf : std::false_type {};
+template <class T>
+struct IsOnlyIf<OnlyIf<T>> : std::true_type {};
+
+/// Whether a read_value / write_value overload takes T (the generic ones above or a type's own).
+template <class T, class = void>
+struct HasReadValue : std::false_type {};
+template <class T>
+struct HasReadValue<T, std::void_t<decltype(read_value(std::declval<const nlohmann::json&>(), std::declval<const Where&>(),
+                                                       std::declval<T&>()))>> : std::true_type {};
+template <class T, class = void>
+struct HasWriteValue : std::false_type {};
+template <class T>
+struct HasWriteValue<T, std::void_t<decltype(write_value(std::declval<const T&>()))>> : std::true_type {};
+
+template <class T>
+void read_any(const nlohmann::json& v, const Where& at, T& out, Presence presence);
+template <class T>
+nlohmann::json write_any(const T& v);
 
 // ---- archives ------------------------------------------------------------------------------------
 
@@ -126,24 +188,21 @@ class FieldReader {
   FieldReader(const nlohmann::json& node, Where where, Presence presence);
   template <class T>
   void operator()(const char* key, T&& value) {
-    const nlohmann::json* v = find(key, true);
+    using V = std::decay_t<T>;
+    const nlohmann::json* v = find(key, !IsOptional<V>::value && !IsOnlyIf<V>::value);
     if (!v) return;
-    if constexpr (HasFields<std::decay_t<T>>::value) read_fields(*v, where_ / key, value, presence_);
-    else read_value(*v, where_ / key, value);
+    if constexpr (IsOnlyIf<V>::value) {
+      if (!value.on) (where_ / key).fail(value.why, format_json(*v));
+      read_any(*v, where_ / key, value.value, presence_);
+    } else {
+      read_any(*v, where_ / key, value, presence_);
+    }
   }
   /// A key every file must give, config files too.
   template <class T>
   void required(const char* key, T&& value) {
     if (!node_.contains(key)) (where_ / key).fail("is required", "nothing");
     (*this)(key, std::forward<T>(value));
-  }
-  template <class T>
-  void operator()(const char* key, std::optional<T>& value) {
-    if (const nlohmann::json* v = find(key, false)) {
-      T read = value.value_or(T{});
-      read_value(*v, where_ / key, read);
-      value = std::move(read);
-    }
   }
   template <class F>
   void group(const char* key, F&& fields) {
@@ -153,6 +212,8 @@ class FieldReader {
       sub.finish();
     }
   }
+  /// A key read by someone else (a variant's discriminator): allowed, not read.
+  void allow(const char* key) { keys_.push_back(key); }
   void finish() const;  ///< an InputError for a key no field named, listing the allowed keys
 
  private:
@@ -168,15 +229,13 @@ class FieldWriter {
  public:
   template <class T>
   void operator()(const char* key, const T& value) {
-    out_[key] = write_value(value);
-  }
-  template <class V>
-  void operator()(const char* key, PerJoint<V> value) {
-    out_[key] = write_value(value);
-  }
-  template <class T>
-  void operator()(const char* key, const std::optional<T>& value) {
-    if (value) out_[key] = write_value(*value);
+    if constexpr (IsOptional<T>::value) {
+      if (value) out_[key] = write_any(*value);
+    } else if constexpr (IsOnlyIf<T>::value) {
+      if (value.on) out_[key] = write_any(value.value);
+    } else {
+      out_[key] = write_any(value);
+    }
   }
   template <class T>
   void required(const char* key, const T& value) {
@@ -206,6 +265,146 @@ nlohmann::json to_json_fields(const T& value) {
   FieldWriter writer;
   T::fields(value, writer);
   return writer.take();
+}
+
+/// The alternatives of a variant that are structs (tagged), and the one that is not (if any).
+template <class V>
+struct VariantInfo;
+template <class... Ts>
+struct VariantInfo<std::variant<Ts...>> {
+  static const char* key() {
+    const char* k = nullptr;
+    ((k = k ? k : key_of<Ts>()), ...);
+    return k;
+  }
+  static std::string tags() {
+    std::string t;
+    ((t += tag_of<Ts>() ? (t.empty() ? "" : ", ") + std::string(tag_of<Ts>()) : ""), ...);
+    return t;
+  }
+  static constexpr bool kHasPlain = (!HasFields<Ts>::value || ...);
+  template <class A>
+  static const char* key_of() {
+    if constexpr (HasFields<A>::value) return A::kVariantKey;
+    else return nullptr;
+  }
+  template <class A>
+  static const char* tag_of() {
+    if constexpr (HasFields<A>::value) return A::kTag;
+    else return nullptr;
+  }
+};
+
+template <class... Ts>
+void read_variant(const nlohmann::json& v, const Where& at, std::variant<Ts...>& out, Presence presence) {
+  using Info = VariantInfo<std::variant<Ts...>>;
+  const char* key = Info::key();
+  const std::string shape = std::string(Info::kHasPlain ? "a number or " : "") + "an object with \"" + key +
+                            "\": " + Info::tags();
+  bool done = false;
+  if (!v.is_object()) {
+    const auto plain = [&](auto* tag) {
+      using A = std::remove_pointer_t<decltype(tag)>;
+      if constexpr (!HasFields<A>::value) {
+        if (done) return;
+        const bool fits = std::is_arithmetic_v<A> ? v.is_number() : !std::is_same_v<A, std::string> || v.is_string();
+        if (!fits) at.fail("must be " + shape, format_json(v));
+        A a = std::holds_alternative<A>(out) ? std::get<A>(out) : A{};
+        read_any(v, at, a, presence);
+        out = std::move(a);
+        done = true;
+      }
+    };
+    (plain(static_cast<Ts*>(nullptr)), ...);
+    if (!done) at.fail("must be " + shape, format_json(v));
+    return;
+  }
+  const auto it = v.find(key);
+  const std::string unknown = "unknown " + std::string(key) + " (valid: " + Info::tags() + ")";
+  if (it == v.end()) (at / key).fail("is required (valid: " + Info::tags() + ")", "nothing");
+  if (!it->is_string()) (at / key).fail(unknown, format_json(*it));
+  const std::string& tag = it->template get_ref<const std::string&>();
+  const auto tagged = [&](auto* type) {
+    using A = std::remove_pointer_t<decltype(type)>;
+    if constexpr (HasFields<A>::value) {
+      if (done || tag != A::kTag) return;
+      A a = std::holds_alternative<A>(out) ? std::get<A>(out) : A{};
+      FieldReader r(v, at, presence);
+      r.allow(key);
+      A::fields(a, r);
+      r.finish();
+      out = std::move(a);
+      done = true;
+    }
+  };
+  (tagged(static_cast<Ts*>(nullptr)), ...);
+  if (!done) (at / key).fail(unknown, format_json(*it));
+}
+
+template <class... Ts>
+nlohmann::json write_variant(const std::variant<Ts...>& v) {
+  return std::visit(
+      [](const auto& a) -> nlohmann::json {
+        using A = std::decay_t<decltype(a)>;
+        if constexpr (HasFields<A>::value) {
+          nlohmann::json j = to_json_fields(a);
+          j[A::kVariantKey] = A::kTag;
+          return j;
+        } else {
+          return write_any(a);
+        }
+      },
+      v);
+}
+
+template <class T>
+void read_any(const nlohmann::json& v, const Where& at, T& out, Presence presence) {
+  if constexpr (HasReadValue<T>::value) {
+    read_value(v, at, out);
+  } else if constexpr (HasFields<T>::value) {
+    read_fields(v, at, out, presence);
+  } else if constexpr (IsOptional<T>::value) {
+    typename T::value_type x = out ? *out : typename T::value_type{};
+    read_any(v, at, x, presence);
+    out = std::move(x);
+  } else if constexpr (IsVector<T>::value) {
+    if (!v.is_array()) at.fail("must be an array", format_json(v));
+    T read(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) read_any(v[i], at[i], read[i], presence);
+    out = std::move(read);
+  } else if constexpr (IsStringMap<T>::value) {
+    if (!v.is_object()) at.fail("must be an object", format_json(v));
+    T read;
+    for (const auto& item : v.items()) read_any(item.value(), at / item.key(), read[item.key()], presence);
+    out = std::move(read);
+  } else if constexpr (IsVariant<T>::value) {
+    read_variant(v, at, out, presence);
+  } else {
+    static_assert(IsVariant<T>::value, "no reader for this field type");
+  }
+}
+
+template <class T>
+nlohmann::json write_any(const T& v) {
+  if constexpr (HasWriteValue<T>::value) {
+    return write_value(v);
+  } else if constexpr (HasFields<T>::value) {
+    return to_json_fields(v);
+  } else if constexpr (IsOptional<T>::value) {
+    return v ? write_any(*v) : nlohmann::json();
+  } else if constexpr (IsVector<T>::value) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& x : v) a.push_back(write_any(x));
+    return a;
+  } else if constexpr (IsStringMap<T>::value) {
+    nlohmann::json o = nlohmann::json::object();
+    for (const auto& [k, x] : v) o[k] = write_any(x);
+    return o;
+  } else if constexpr (IsVariant<T>::value) {
+    return write_variant(v);
+  } else {
+    static_assert(IsVariant<T>::value, "no writer for this field type");
+  }
 }
 
 /// A config object of a user file: `base` with the keys of `node` read over it, then validated at

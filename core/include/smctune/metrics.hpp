@@ -62,7 +62,6 @@ struct Chattering {
 /// The chattering measures of `tau` sampled every `dt` [s] (at least one sample); the averaged
 /// power over the samples from `steady_from` on (all of them when that is 0 or past the end).
 Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz, std::size_t steady_from = 0);
-void read_value(const nlohmann::json& v, const Where& at, Chattering& out);
 
 struct Metrics {
   MetricOptions options;  ///< the options these metrics were computed with (bands, cutoff)

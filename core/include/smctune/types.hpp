@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "smctune/where.hpp"
+
 namespace smctune {
 
 inline constexpr int kDof = 6;
@@ -27,6 +29,19 @@ struct PerJoint {
 };
 inline PerJoint<Vec6> per_joint(Vec6& v) { return {v}; }
 inline PerJoint<const Vec6> per_joint(const Vec6& v) { return {v}; }
+
+/// A field (fields.hpp) that applies only when `on` (a condition on fields listed before it, so already read):
+/// written only then; given otherwise, an InputError "<why>".
+template <class T>
+struct OnlyIf {
+  bool on;
+  T& value;
+  const char* why;
+};
+template <class T>
+OnlyIf<T> only_if(bool on, T& value, const char* why) {
+  return {on, value, why};
+}
 
 /// Portable U[0,1) from the 53 high bits of a 64-bit Mersenne twister (whose output the C++ standard
 /// fixes; std::uniform_real_distribution's is implementation-defined). Every seeded draw uses this.
@@ -53,30 +68,5 @@ class StandardNormal {
   bool has_spare_ = false;
 };
 
-/// Bad user input (file, field, value). The message is one line and names all three; the CLI prints
-/// it as is and exits with code 2. One line by construction: a control character in the message
-/// (a newline in a JSON key, in a value a parser quotes back, in a file name) is shown as \xNN.
-class InputError : public std::runtime_error {
- public:
-  explicit InputError(const std::string& message) : std::runtime_error(one_line(message)) {}
-  explicit InputError(const char* message) : InputError(std::string(message)) {}
-
-  static std::string one_line(const std::string& s) {
-    std::string out;
-    out.reserve(s.size());
-    for (const char ch : s) {
-      const auto c = static_cast<unsigned char>(ch);
-      if (c >= 0x20 && c != 0x7f) {
-        out += ch;
-        continue;
-      }
-      const char* hex = "0123456789abcdef";
-      out += "\\x";
-      out += hex[c >> 4];
-      out += hex[c & 0xf];
-    }
-    return out;
-  }
-};
 
 }  // namespace smctune

@@ -75,11 +75,17 @@ struct ScenarioSpec {
 /// The longest control period (reference.dt) of resolved scenarios [s]: the period the default
 /// gain bounds follow (default_parameters); kBoundsPeriod for none.
 double slowest_period(const std::vector<ScenarioSpec>& scenarios);
-/// A scenario list: plain entries and {"sample": {...}} blocks, expanded in place. `required`: the
-/// key must be there and give at least one scenario.
-class JsonReader;
-std::vector<ScenarioSpec> scenario_list_from_json(const JsonReader& reader, const char* key, bool required);
-/// The inverse: each block once, as {"sample": ...}, where its scenarios stand.
+/// A scenario list as a field (fields.hpp): plain entries and {"sample": {...}} blocks, expanded in
+/// place when read (each entry validated); written with each block once, where its scenarios stand.
+template <class List>
+struct ScenarioList {
+  List& list;
+};
+inline ScenarioList<std::vector<ScenarioSpec>> scenario_list(std::vector<ScenarioSpec>& v) { return {v}; }
+inline ScenarioList<const std::vector<ScenarioSpec>> scenario_list(const std::vector<ScenarioSpec>& v) { return {v}; }
+void read_value(const nlohmann::json& v, const Where& at, ScenarioList<std::vector<ScenarioSpec>> f);
+nlohmann::json write_value(ScenarioList<const std::vector<ScenarioSpec>> f);
+/// The list's JSON: write_value(scenario_list(scenarios)).
 nlohmann::json scenario_list_json(const std::vector<ScenarioSpec>& scenarios);
 
 /// How the scenario costs of one candidate make its cost: their mean, the worst, or the CVaR (the
@@ -134,11 +140,24 @@ struct CostSpec {
   std::vector<ScenarioSpec> held_out;  ///< not used for tuning; evaluated after it
   CostWeights weights;
   Aggregation aggregation = Aggregation::mean;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a job's "cost" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("scenarios", scenario_list(s.scenarios));
+    a("held_out", scenario_list(s.held_out));
+    a("weights", s.weights);
+    a("aggregation", s.aggregation);
+    a("cvar_alpha", only_if(s.aggregation == Aggregation::cvar, s.weights.cvar_alpha,
+                            "applies to \"aggregation\": \"cvar\" only"));
+  }
+  /// At least one scenario, the weights, cvar_alpha in (0, 1].
+  void validate(const Where& at) const;
 };
 inline const char* to_string(Aggregation aggregation) { return enum_name(aggregation); }
 /// How many of n scenarios the CVaR at alpha averages: ceil(alpha n), at least 1.
 std::size_t cvar_count(double alpha, std::size_t n);
-CostSpec cost_spec_from_json(const nlohmann::json& node, const Where& at);
+CostSpec cost_spec_from_json(const nlohmann::json& node, const Where& at);  ///< read_config
 nlohmann::json to_json(const CostSpec& spec);
 
 struct ScenarioCost {

@@ -171,21 +171,47 @@ struct ParetoProgress {
 /// the generation, the population (unit coordinates and fitness, restored as they were) and the
 /// archive's points. A resumed search continues exactly as an uninterrupted one would.
 struct ParetoCheckpoint {
+  using Rows = std::vector<std::vector<double>>;
   struct Finished {
-    std::vector<std::vector<double>> front_u;  ///< the front, unit coordinates, in front order
+    Rows front_u;                  ///< the front, unit coordinates, in front order
     int generations = 0;
     long evaluations = 0;
-    std::vector<double> eps;                   ///< the epsilon levels run
+    std::vector<double> eps;       ///< the epsilon levels run
     std::vector<long> eps_evaluations;
-    std::vector<std::vector<double>> eps_u;    ///< each level's best point (empty: none found)
+    Rows eps_u;                    ///< each level's best point (empty: none found)
+    static constexpr bool kHasFields = true;
+    template <class Self, class Archive>
+    static void fields(Self& s, Archive& a) {
+      a("front_u", s.front_u);
+      a("generations", s.generations);
+      a("evaluations", s.evaluations);
+      a("eps", s.eps);
+      a("eps_evaluations", s.eps_evaluations);
+      a("eps_u", s.eps_u);
+    }
   };
   std::vector<Finished> finished;  ///< controllers done, in the job's order
   int generation = 0;              ///< of the running controller, index finished.size()
   long evaluations = 0;
   double seconds = 0;
-  std::vector<std::vector<double>> population_u, population_f, archive_u;
+  Rows population_u, population_f, archive_u;
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a Pareto checkpoint file's "checkpoint"
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("finished", s.finished);
+    a("generation", s.generation);
+    a("evaluations", s.evaluations);
+    a("seconds", s.seconds);
+    a("population_u", s.population_u);
+    a("population_f", s.population_f);
+    a("archive_u", s.archive_u);
+  }
+  /// Counts >= 0, unit coordinates in [0, 1], one objective row per individual, one entry per level.
+  void validate(const Where& at) const;
 };
 nlohmann::json to_json(const ParetoCheckpoint& c);
+/// Every key required (a file the toolkit wrote), then validated.
 ParetoCheckpoint pareto_checkpoint_from_json(const nlohmann::json& node, const std::string& source);
 struct ParetoHooks {
   std::function<void(const ParetoProgress&)> on_generation;

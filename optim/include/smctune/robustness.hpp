@@ -3,6 +3,7 @@
 // the maximum and a seeded bootstrap confidence interval of the mean, and the failure rate with a
 // Wilson score interval. docs/TUNING.md ("Robustness") defines every number.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,11 +18,27 @@ namespace smctune {
 struct RobustnessSet {
   std::string source = "set";
   std::string name = "robustness";
+  std::optional<std::string> note;
   std::vector<ScenarioSpec> scenarios;
   CostWeights weights;
   std::uint64_t bootstrap_seed = 1;
   int bootstrap_resamples = 2000;  ///< in [100, 100000]
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a robustness set file (docs/ROBUSTNESS.md)
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("name", s.name);
+    a("note", s.note);
+    a.required("scenarios", scenario_list(s.scenarios));
+    a("weights", s.weights);
+    a.group("bootstrap", [&](auto& b) {
+      b("seed", s.bootstrap_seed);
+      b("resamples", s.bootstrap_resamples);
+    });
+  }
+  void validate(const Where& at) const;  ///< a file name, at least one scenario, the weights, the resamples
 };
+/// Reads a set file's document (RobustnessSet::fields) and validates it.
 RobustnessSet robustness_set_from_json(const nlohmann::json& doc, const std::string& source);
 nlohmann::json to_json(const RobustnessSet& set);
 

@@ -9,6 +9,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -21,36 +22,94 @@ class Where;
 
 inline constexpr std::size_t kMaxSampleCount = 100000;
 
-/// One sampled quantity: a fixed value, uniform on [min, max] (min < max), or normal with mean and
-/// sd > 0 clamped to [min, max] (by default the field's whole domain).
-struct SampleDistribution {
-  enum class Kind { fixed, uniform, normal };
-  Kind kind = Kind::fixed;
-  double value = 0;             ///< fixed
-  double mean = 0, sd = 0;      ///< normal
-  double min = 0, max = 0;      ///< uniform range; normal clamp
-  /// A draw from `rng` (own transforms of its 64-bit output: the same numbers with any standard library).
-  double draw(std::mt19937_64& rng) const;
+/// One sampled quantity: a fixed value (a plain number), uniform on [min, max] (min < max), or
+/// normal with mean and sd > 0 clamped to [min, max] (by default the field's whole domain).
+struct UniformDraw {
+  static constexpr const char* kVariantKey = "distribution";
+  static constexpr const char* kTag = "uniform";
+  double min = 0, max = 0;
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("min", s.min);
+    a.required("max", s.max);
+  }
 };
+struct NormalDraw {
+  static constexpr const char* kVariantKey = "distribution";
+  static constexpr const char* kTag = "normal";
+  double mean = 0, sd = 0;
+  std::optional<double> min, max;  ///< unset: the field's domain (filled in where read)
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("mean", s.mean);
+    a.required("sd", s.sd);
+    a("min", s.min);
+    a("max", s.max);
+  }
+};
+using SampleDistribution = std::variant<double, UniformDraw, NormalDraw>;
+/// A draw from `rng` (own transforms of its 64-bit output: the same numbers with any standard library).
+double draw(const SampleDistribution& d, std::mt19937_64& rng);
+
+/// A distribution per component of an N-vector: one (drawn independently per component) or an
+/// array of N; read as N, written as the array.
+template <int N>
+struct Components {
+  std::vector<SampleDistribution> each;
+  bool one = false;  ///< given as one distribution (messages name it without an index)
+};
+template <int N>
+void read_value(const nlohmann::json& v, const Where& at, Components<N>& out);
+template <int N>
+nlohmann::json write_value(const Components<N>& c);
 
 /// A "sample" block. Every distribution is optional; an absent one keeps the base scenario's value.
 struct SampleSpec {
   ScenarioSpec base;  ///< experiment (resolved), duration, steady_after, disturbance, plant, loop
-  std::size_t count = 0;      ///< in [1, 100000]
+  long count = 0;     ///< in [1, 100000]
   std::uint64_t seed = 1;
   std::optional<SampleDistribution> mass_scale;        ///< [0.001, 1000]
   std::optional<SampleDistribution> payload_mass;      ///< [kg], [0, 1e4]
-  std::vector<SampleDistribution> payload_com;         ///< 3 or none: [m], [-100, 100]
-  std::vector<SampleDistribution> armature;            ///< 6 or none: [kg m^2], [0, 1e4]
-  std::vector<SampleDistribution> viscous_friction;    ///< 6 or none: [N m s/rad], [0, 1e4]
-  std::vector<SampleDistribution> coulomb_friction;    ///< 6 or none: [N m], [0, 1e6]
-  std::vector<SampleDistribution> initial_error;       ///< 6 or none: [rad], [-pi, pi]
+  std::optional<Components<3>> payload_com;            ///< [m], [-100, 100]
+  std::optional<Components<kDof>> armature;            ///< [kg m^2], [0, 1e4]
+  std::optional<Components<kDof>> viscous_friction;    ///< [N m s/rad], [0, 1e4]
+  std::optional<Components<kDof>> coulomb_friction;    ///< [N m], [0, 1e6]
+  std::optional<Components<kDof>> initial_error;       ///< [rad], [-pi, pi]
   bool disturbance_seeds = false;  ///< a drawn disturbance seed per sample
   bool noise_seeds = false;        ///< a drawn path-noise seed per sample
-  std::vector<PlantEngine> engines;  ///< drawn with equal probability; empty: the base plant's
+  std::optional<std::vector<PlantEngine>> engines;  ///< drawn with equal probability; unset: the base plant's
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    // the base scenario's keys sit beside the block's own
+    a.required("experiment", experiment_field(s.base.experiment, s.base.base));
+    a("duration", s.base.duration);
+    a("steady_after", s.base.steady_after);
+    a("disturbance", s.base.disturbance);
+    a("plant", s.base.plant);
+    a("loop", s.base.loop);
+    a.required("count", s.count);
+    a("seed", s.seed);
+    a("mass_scale", s.mass_scale);
+    a("payload_mass", s.payload_mass);
+    a("payload_com", s.payload_com);
+    a("armature", s.armature);
+    a("viscous_friction", s.viscous_friction);
+    a("coulomb_friction", s.coulomb_friction);
+    a("initial_error", s.initial_error);
+    a("disturbance_seeds", s.disturbance_seeds);
+    a("noise_seeds", s.noise_seeds);
+    a("engines", s.engines);
+  }
+  /// The ranges of every distribution (each field's domain), the count, the engines, the base.
+  void validate(const Where& at) const;
 };
 
-/// Parses the object under "sample" (`prefix` names it in messages); InputErrors name the field and value.
+/// Reads the object under "sample" (SampleSpec::fields), fills each normal's unset range with its
+/// field's domain, and validates; InputErrors name the field and value.
 SampleSpec sample_spec_from_json(const nlohmann::json& node, const Where& at);
 nlohmann::json to_json(const SampleSpec& spec);
 

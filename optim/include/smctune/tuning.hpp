@@ -48,8 +48,22 @@ struct Checkpoint {
   Eigen::VectorXd best_u;      ///< best point so far (unit coordinates)
   double best_cost = 0;
   std::vector<nlohmann::json> stages_done;  ///< summaries of the finished stages
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a checkpoint file's "checkpoint"
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("stage", s.stage);
+    a("stage_evaluations", s.stage_evaluations);
+    a("evaluations", s.evaluations);
+    a("seconds", s.seconds);
+    a("best_u", s.best_u);
+    a("best_cost", s.best_cost);
+    a("stages_done", s.stages_done);
+  }
+  void validate(const Where& at) const;  ///< stage >= 0, 0 <= stage_evaluations <= evaluations, best_u in [0, 1]
 };
 nlohmann::json to_json(const Checkpoint& c);
+/// Every key required (a file the toolkit wrote), then validated.
 Checkpoint checkpoint_from_json(const nlohmann::json& node, const std::string& source);
 
 struct JobHooks {
