@@ -153,6 +153,23 @@ TEST(Loader, UnknownParameterSetNameListsTheShippedOnes) {
   }
 }
 
+// A name the file system refuses (longer than NAME_MAX, 255 bytes) is an unknown name like any
+// other: an InputError, not std::filesystem's error escaping the reader (found by fuzzing, issue 18).
+TEST(Loader, ANameTooLongForTheFileSystemIsAnUnknownName) {
+  const std::string name(300, 'a');
+  for (const auto& [subdir, what] : {std::pair{"robots", "parameter set"}, {"experiments", "experiment"},
+                                     {"loops", "loop profile"}, {"jobs", "job"}}) {
+    try {
+      resolve_data_file(subdir, name, what);
+      ADD_FAILURE() << subdir << ": accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(std::string("unknown ") + what + " \"" + name + "\" (shipped: ", 0), 0u)
+          << e.what();
+    }
+  }
+  EXPECT_THROW(load_experiment(name), InputError);
+}
+
 TEST(Loader, RejectsWrongArraySize) {
   json d = paper_doc();
   d["dh"]["d"].erase(5);

@@ -167,7 +167,8 @@ json to_json(const RobotParams& p) {
 std::string data_dir() {
   namespace fs = std::filesystem;
   if (const char* env = std::getenv("SMCTUNE_DATA_DIR"); env && *env) return env;
-  if (fs::is_directory(SMCTUNE_SOURCE_DATA_DIR)) return SMCTUNE_SOURCE_DATA_DIR;
+  std::error_code ec;
+  if (fs::is_directory(SMCTUNE_SOURCE_DATA_DIR, ec)) return SMCTUNE_SOURCE_DATA_DIR;
   return SMCTUNE_INSTALL_DATA_DIR;
 }
 
@@ -178,11 +179,12 @@ std::string resolve_data_file(const std::string& subdir, const std::string& name
     return name_or_path;
   const fs::path dir = fs::path(data_dir()) / subdir;
   const fs::path file = dir / (name_or_path + ".json");
-  if (fs::exists(file)) return file.string();
+  // the error_code forms: a name the file system refuses (longer than NAME_MAX) is just not shipped
+  std::error_code ec;
+  if (fs::exists(file, ec)) return file.string();
   std::set<std::string> names;
-  if (fs::is_directory(dir))
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().extension() == ".json") names.insert(e.path().stem().string());
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().extension() == ".json") names.insert(it->path().stem().string());
   std::string list;
   for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
   throw InputError("unknown " + what + " \"" + name_or_path + "\" (shipped: " + list +
