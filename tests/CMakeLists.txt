@@ -147,4 +147,8 @@ if(SMCTUNE_SANITIZE)
   set_tests_properties(cli.OptimiseVerifyInterruptResume cli.ParetoPickVerifyInterruptResume
                        cli.HostileInputIsRejectedAndNeverRunsAnything cli.MujocoModelFileEngineAndBadInput
                        cli.RobustnessSampledSetFigureAndBadBlocks PROPERTIES TIMEOUT 1800)
+  if(SMCTUNE_MPI AND MPIEXEC_EXECUTABLE)  # 1, 2 and 3 ranks of the sanitized binary: over 180 s when busy
+    set_tests_properties(cli.MpiOneTwoThreeRanksGiveTheSingleProcessBytes
+                         cli.MpiSignalsCheckpointAKilledRankEndsTheJobBadInputExits2 PROPERTIES TIMEOUT 1800)
+  endif()
 endif()

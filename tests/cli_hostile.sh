@@ -147,7 +147,7 @@ mkdir -p sim-stale && touch sim-stale/.ok_smc-ierl.json.tmp-999999999
 # ---- one writer per output folder ---------------------------------------------------------------
 "$bin" optimise quick -o opt-busy -q --max-evaluations 100000 > /dev/null 2> busy.err &
 pid=$!
-for _ in $(seq 1 100); do [ -e opt-busy/quick.checkpoint.json ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e opt-busy/quick.checkpoint.json ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 expect 2 'opt-busy: another smctune process is writing into this folder' -- "$bin" optimise quick -o opt-busy -q
 expect 2 'opt-busy: another smctune process' -- "$bin" simulate -e ok.json -o opt-busy
 kill -TERM $pid; wait $pid

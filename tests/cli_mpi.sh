@@ -79,7 +79,7 @@ if [ "$part" = signals ]; then
 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$bin" optimise tiny.json -o i -q -t 1 --max-evaluations 3000 \
   > /dev/null 2> i.err &
 mp=$!
-for _ in $(seq 1 200); do [ -e i/tiny.checkpoint.json ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e i/tiny.checkpoint.json ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 [ -e i/tiny.checkpoint.json ] || fail "no checkpoint under mpirun"
 kill -TERM "$(pgrep -P $mp | tail -1)"
 wait $mp
@@ -104,7 +104,7 @@ grep -q "resuming tiny" ir.err || fail "the resume did not say so"
 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$bin" optimise tiny.json -o c -q -t 1 --max-evaluations 3000 \
   > /dev/null 2> c.err &
 mp=$!
-for _ in $(seq 1 200); do [ -e c/tiny.checkpoint.json ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e c/tiny.checkpoint.json ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 kill -INT $mp
 wait $mp
 [ "$(jq .interrupted c/tiny.tuned.json)" = true ] || fail "Ctrl-C on mpirun: no interrupted result"
@@ -114,7 +114,7 @@ wait $mp
 timeout 60 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$bin" optimise tiny.json -o k -q -t 1 \
   --max-evaluations 3000 > /dev/null 2> k.err &
 tp=$!
-for _ in $(seq 1 200); do [ -e k/tiny.checkpoint.json ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e k/tiny.checkpoint.json ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 mp=$(pgrep -P $tp)
 kill -KILL "$(pgrep -P "$mp" | tail -1)"
 wait $tp

@@ -36,7 +36,7 @@ grep -q MISMATCH "$work/t.out" || fail "verify did not say what differs"
 # 3. SIGINT stops cleanly with the best so far, marked interrupted; --resume finishes the job
 "$bin" optimise quick -o "$work/i" --max-evaluations 400 --quiet > /dev/null 2> "$work/i.err" &
 pid=$!
-for _ in $(seq 1 100); do [ -e "$work/i/quick.checkpoint.json" ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e "$work/i/quick.checkpoint.json" ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 kill -INT $pid
 wait $pid
 rc=$?
@@ -69,7 +69,7 @@ sed 's/"tracking": \([0-9]\)/"tracking": 9\1/' "$work/s/quick.seed2.tuned.json" 
 [ $? -eq 1 ] && grep -q 'quick.seed2.tuned.json: ' "$work/st2.out" || fail "a tampered seed result passed its summary's verify"
 "$bin" optimise quick --seeds 1-3 -o "$work/si" --max-evaluations 300 --quiet > /dev/null 2> "$work/si.err" &
 pid=$!
-for _ in $(seq 1 200); do [ -e "$work/si/quick.seed1.checkpoint.json" ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e "$work/si/quick.seed1.checkpoint.json" ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 kill -INT $pid
 wait $pid
 [ $? -eq 130 ] || fail "interrupted seed study: exit code"

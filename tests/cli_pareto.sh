@@ -41,7 +41,7 @@ sed 's/"hypervolume_share": 0\.\([0-9]\)/"hypervolume_share": 0.9\1/' "$work/p/p
 # interrupted and resumed: the same fronts as the uninterrupted run
 "$bin" pareto pareto-quick -o "$work/i" --quiet --no-figures --max-evaluations 400 > /dev/null 2> "$work/i.err" &
 pid=$!
-for _ in $(seq 1 200); do [ -e "$work/i/pareto-quick.checkpoint.json" ] && break; sleep 0.05; done
+for _ in $(seq 1 2400); do [ -e "$work/i/pareto-quick.checkpoint.json" ] && break; sleep 0.05; done  # up to 120 s: a loaded or sanitized machine starts slowly
 kill -INT $pid
 wait $pid
 [ $? -eq 130 ] || fail "interrupted pareto: exit code ($(cat "$work/i.err"))"
