@@ -14,21 +14,23 @@
 //   to_json_fields(spec);                                       // every field
 //
 // A field is a number (double; integers of any width, range-checked against the type), a bool, a
-// string, a fixed-size vector (a JSON array of its size), per_joint(v) (one number for all six
-// joints or an array of 6), a 3x3 matrix (three rows), an enum with a name table (enum_names), a
-// struct with its own fields() (a nested object), a std::vector of any of these (a JSON array), a
-// std::map<std::string, T> (a JSON object), a std::variant (below), a JSON value kept as it is, an
-// Eigen::VectorXd (an array of any length), or std::optional of one of
-// these (written only when set, read only when present); a type of another module adds
-// read_value/write_value overloads (ModelSpec, Algorithm), which win over the generic readers.
+// string, a fixed-size vector (a JSON array of its size), an Eigen::VectorXd (an array of any
+// length), per_joint(v) (one number for all six joints or an array of 6), a 3x3 matrix (three
+// rows), an enum with a name table (enum_names), a struct with its own fields() (a nested object),
+// a std::vector of any of these (a JSON array), a std::map<std::string, T> (a JSON object), a
+// std::variant (below), a JSON value kept as it is, or std::optional of one of these (written only
+// when set, read only when present). A type of another module adds read_value/write_value
+// overloads (ModelSpec, Algorithm), which win over the generic readers. a.required("key", v) is a
+// key even config files must give; a("key", only_if(cond, v, why)) a key allowed only when `cond`
+// (fields listed before it decide); a.group("key", f) puts fields of the same struct into a nested
+// JSON object. Unknown keys are rejected naming the allowed ones; with Presence::required (result
+// files) every key but the std::optional ones must be there. Every message names a Where (the file
+// and the JSON path).
 //
 // A variant's alternatives are structs that each name their tag, and all name the same key:
 //   struct Uniform { static constexpr const char* kVariantKey = "distribution", *kTag = "uniform"; ... };
 // {"distribution": "uniform", "min": 0, "max": 1} reads as Uniform. One alternative may be a plain
-// value (a number): a JSON value that is not an object reads as that alternative. a.required("key", v) is a key even config files must give;
-// a.group("key", f) puts fields of the same struct into a nested JSON object. Unknown keys are
-// rejected naming the allowed ones; with Presence::required (result files) every key but the
-// std::optional ones must be there. Every message names a Where (the file and the JSON path).
+// value (a number): a JSON value that is not an object reads as that alternative.
 #include <cstdint>
 #include <limits>
 #include <optional>
