@@ -89,8 +89,9 @@ void read_value(const json& v, const Where& at, ScenarioList<std::vector<Scenari
       f.list.push_back(read_config(v[i], at[i], ScenarioSpec{}));
       continue;
     }
-    for (const auto& item : v[i].items())
-      if (item.key() != "sample") (at[i] / item.key()).fail("unknown key (allowed: sample)", format_json(item.value()));
+    FieldReader entry(v[i], at[i], Presence::optional);  // {"sample": {...}} and no other key
+    entry.allow("sample");
+    entry.finish();
     const auto spec = std::make_shared<const SampleSpec>(sample_spec_from_json(v[i].at("sample"), at[i] / "sample"));
     for (ScenarioSpec& s : expand_sample(spec)) f.list.push_back(std::move(s));
   }

@@ -99,14 +99,14 @@ template <int N>
 void read_value(const json& v, const Where& at, Components<N>& out) {
   if (v.is_array() && v.size() != static_cast<std::size_t>(N))
     at.fail("must be one distribution or an array of " + std::to_string(N), format_json(v));
-  out.each.assign(static_cast<std::size_t>(N), SampleDistribution{});
   out.one = !v.is_array();
   if (out.one) {
-    read_any(v, at, out.each[0], Presence::optional);
-    out.each.assign(static_cast<std::size_t>(N), out.each[0]);
+    SampleDistribution d;
+    read_any(v, at, d, Presence::optional);
+    out.each.assign(static_cast<std::size_t>(N), d);
     return;
   }
-  for (std::size_t i = 0; i < v.size(); ++i) read_any(v[i], at[i], out.each[i], Presence::optional);
+  read_any(v, at, out.each, Presence::optional);
 }
 
 template <int N>
