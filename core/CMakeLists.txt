@@ -11,7 +11,6 @@ add_library(smctune_core
   src/files.cpp
   src/fields.cpp
   src/json_io.cpp
-  src/json_reader.cpp
   src/where.cpp
   src/model.cpp
   src/kinematics.cpp

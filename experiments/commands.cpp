@@ -182,10 +182,10 @@ int run_model(const ModelArgs& args) {
     MujocoOptions options;
     options.integrator = mujoco_integrator_from_string(args.mjcf_integrator, Where("smctune model", "--mjcf-integrator"));
     options.timestep = args.mjcf_timestep;
-    check_range("smctune model", "--mjcf-timestep", options.timestep, 0, 1, true);
+    Where("smctune model", "--mjcf-timestep").check_range(options.timestep, 0, 1, true);
     check_output_path(args.mjcf);
     // compiled by MuJoCo's own compiler before it is written: a file MuJoCo rejects is not written
-    const MujocoModel compiled(model.params(), options, args.params, "parameter set");
+    const MujocoModel compiled(model.params(), options, Where(args.params, "parameter set"));
     write_file_atomic(args.mjcf, compiled.mjcf());
     out["mjcf"] = args.mjcf;
   }

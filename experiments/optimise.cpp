@@ -16,8 +16,7 @@
 #include "commands.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
-#include "smctune/provenance.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/ranks.hpp"
 #include "smctune/study.hpp"
 #include "smctune/tuning.hpp"
@@ -132,7 +131,7 @@ struct RunFiles {
 
 struct SingleRun {
   JobOutcome outcome;
-  json result;
+  TunedResult result;
   bool reused = false;  ///< a complete result of this very job was already there (--resume)
 };
 
@@ -148,10 +147,9 @@ SingleRun run_single(const JobConfig& job, const RunFiles& files, bool resume, b
   };
   SingleRun out;
   if (resume && !fs::exists(files.checkpoint) && fs::exists(files.result)) {
-    json doc = read_json_file(files.result);
-    if (doc.is_object() && doc.contains("job") && same_job(doc.at("job")) &&
-        !doc.value("interrupted", true)) {
-      out.result = std::move(doc);
+    const json doc = read_json_file(files.result);
+    if (doc.is_object() && doc.contains("job") && same_job(doc.at("job")) && !doc.value("interrupted", true)) {
+      out.result = read_record<TunedResult>(doc, files.result);
       out.reused = true;
       std::fprintf(stderr, "smctune: %s: complete result %s kept\n", label.c_str(), files.result.c_str());
       return out;
@@ -160,14 +158,12 @@ SingleRun run_single(const JobConfig& job, const RunFiles& files, bool resume, b
   JobHooks hooks;
   std::string log;
   if (resume && fs::exists(files.checkpoint)) {
-    const json doc = read_json_file(files.checkpoint);
-    const JsonReader cr(doc, files.checkpoint);
-    cr.allow_keys({"job", "checkpoint", "log"});
-    if (!same_job(cr.object("job").node()))
+    const CheckpointFile cp = read_record<CheckpointFile>(read_json_file(files.checkpoint), files.checkpoint);
+    if (!same_job(cp.job))
       throw InputError(files.checkpoint + ": job: the checkpoint was written by a different job "
                        "configuration (resume with the same file and flags)");
-    hooks.resume = checkpoint_from_json(cr.object("checkpoint").node(), files.checkpoint);
-    log = cr.get_string("log", "");
+    hooks.resume = cp.checkpoint;
+    log = cp.log;
     std::fprintf(stderr, "smctune: resuming %s at stage %d after %ld evaluations (best %.6g)\n", label.c_str(),
                  hooks.resume->stage + 1, hooks.resume->evaluations, hooks.resume->best_cost);
   }
@@ -187,17 +183,17 @@ SingleRun run_single(const JobConfig& job, const RunFiles& files, bool resume, b
                     to_string(job.pipeline[static_cast<std::size_t>(e.stage)].algorithm));
   };
   hooks.on_checkpoint = [&](const Checkpoint& c) {
-    const json doc = {{"job", to_json(job)}, {"checkpoint", to_json(c)}, {"log", log}};
+    const json doc = to_json_fields(CheckpointFile{to_json(job), c, log});
     write_file_atomic(files.checkpoint, dump_json(doc, files.checkpoint, 1) + "\n");
     write_file_atomic(files.log, log);
   };
   out.outcome = run_job(job, hooks);
   progress.done();
-  out.result = result_json(job, out.outcome, job.threads);
+  out.result = tuned_result(job, out.outcome, job.threads);
   try {
     OutputSet set;
     set.add(files.log, log);
-    set.add(files.result, dump_json(out.result, files.result) + "\n");
+    set.add(files.result, dump_json(to_json_fields(out.result), files.result) + "\n");
     set.commit();
   } catch (const InputError& e) {  // say exactly what the run leaves behind
     std::string left;
@@ -223,10 +219,9 @@ void print_outcome(const JobConfig& job, const JobOutcome& o) {
   std::cout << "tuned gains: " << to_json(o.tuned).dump() << '\n';
 }
 
-void print_bounds(const json& on_bounds, const char* indent) {
-  for (const json& b : on_bounds)
-    std::cout << indent << b.at("parameter").get<std::string>() << " on its " << b.at("bound").get<std::string>()
-              << " bound " << fmt("%.6g", b.at("limit").get<double>()) << ": " << b.at("reason").get<std::string>()
+void print_bounds(const std::vector<OnBound>& on_bounds, const char* indent) {
+  for (const OnBound& b : on_bounds)
+    std::cout << indent << b.parameter << " on its " << b.bound << " bound " << fmt("%.6g", b.limit) << ": " << b.reason
               << '\n';
 }
 
@@ -274,7 +269,7 @@ int run_optimise(const OptimiseArgs& args) {
   }
 
   const StopSignals signals;
-  std::vector<json> results;
+  std::vector<TunedResult> results;
   std::vector<std::string> names;
   bool interrupted = false;
   long evaluations = 0;
@@ -284,54 +279,43 @@ int run_optimise(const OptimiseArgs& args) {
     const JobConfig one = study ? job_for_seed(job, seeds[i]) : job;
     const std::string label = study ? job.name + " seed " + std::to_string(seeds[i]) : job.name;
     last = run_single(one, run_files[i], args.resume, args.quiet, label);
-    interrupted = last.result.at("interrupted").get<bool>();
-    evaluations += last.result.at("evaluations").get<long>();
-    seconds += last.result.at("timings").at("total_seconds").get<double>();
-    results.push_back(last.result);
+    const TunedResult& r = last.result;
+    interrupted = r.interrupted;
+    evaluations += r.evaluations;
+    seconds += r.timings.total_seconds;
+    results.push_back(r);
     names.push_back(fs::path(run_files[i].result).filename().string());
     if (study) {
-      const json& r = last.result;
+      const std::optional<double> held = r.held_out_after(run_files[i].result);
       std::fprintf(stderr, "smctune: seed %llu: cost %.6g%s%s\n", static_cast<unsigned long long>(seeds[i]),
-                   r.at("cost").at("after").at("total").get<double>(),
-                   r.contains("held_out") ? (", held-out " + fmt("%.6g", r.at("held_out").at("after").at("total").get<double>())).c_str() : "",
+                   r.cost_after(run_files[i].result), held ? (", held-out " + fmt("%.6g", *held)).c_str() : "",
                    interrupted ? " (interrupted)" : "");
     }
   }
   if (!study) {
     print_outcome(job, last.outcome);
-    print_bounds(last.result.at("on_bounds"), "  ");
+    print_bounds(last.result.on_bounds, "  ");
     std::fprintf(stderr, "smctune: %s%s: %ld evaluations in %.1f s on %d thread%s; wrote %s and %s\n",
                  job.name.c_str(), interrupted ? " (interrupted: best so far kept)" : "", evaluations, seconds,
                  threads, threads == 1 ? "" : "s", run_files[0].result.c_str(), run_files[0].log.c_str());
     return interrupted ? 130 : 0;
   }
-  json summary = seed_summary_json(job, results, names, threads);
-  json prov = provenance();
-  const json versions = optimiser_versions();
-  for (const auto& item : versions.items()) prov["libraries"][item.key()] = item.value();
-  summary["provenance"] = prov;
-  write_file_atomic(summary_file, dump_json(summary, summary_file) + "\n");
+  const SeedSummary summary = seed_summary(job, results, names, threads);
+  write_file_atomic(summary_file, dump_json(to_json_fields(summary), summary_file) + "\n");
 
   std::cout << "seed study " << job.name << ": " << results.size() << " of " << seeds.size() << " seeds\n";
   std::printf("%-8s %12s %12s\n", "seed", "cost", "held-out");
-  for (const json& run : summary.at("runs"))
-    std::printf("%-8llu %12.6g %12s\n", static_cast<unsigned long long>(run.at("seed").get<std::uint64_t>()),
-                run.at("cost").get<double>(),
-                run.contains("held_out_cost") ? fmt("%.6g", run.at("held_out_cost").get<double>()).c_str() : "-");
-  const json& c = summary.at("cost");
-  std::printf("cost: median %.6g, min %.6g, max %.6g, max/min %.4f\n", c.at("median").get<double>(),
-              c.at("min").get<double>(), c.at("max").get<double>(), c.at("max_over_min").get<double>());
-  if (summary.contains("held_out_cost")) {
-    const json& h = summary.at("held_out_cost");
-    std::printf("held-out: median %.6g, min %.6g, max %.6g, max/min %.4f\n", h.at("median").get<double>(),
-                h.at("min").get<double>(), h.at("max").get<double>(), h.at("max_over_min").get<double>());
-  }
-  for (const auto& item : summary.at("on_bounds").items())
-    std::printf("on a bound: %s (lower in %d, upper in %d of %zu seeds)\n", item.key().c_str(),
-                item.value().at("lower").get<int>(), item.value().at("upper").get<int>(), results.size());
-  if (summary.contains("best"))
-    std::cout << "best seed " << summary.at("best").at("seed").get<std::uint64_t>() << ": "
-              << summary.at("best").at("tuned").dump() << '\n';
+  for (const SeedSummary::Run& run : summary.runs)
+    std::printf("%-8llu %12.6g %12s\n", static_cast<unsigned long long>(run.seed), run.cost,
+                run.held_out_cost ? fmt("%.6g", *run.held_out_cost).c_str() : "-");
+  const auto spread_line = [](const char* what, const SpreadRecord& c) {
+    std::printf("%s: median %.6g, min %.6g, max %.6g, max/min %.4f\n", what, c.median, c.min, c.max, c.max_over_min.value_or(0));
+  };
+  spread_line("cost", summary.cost);
+  if (summary.held_out_cost) spread_line("held-out", *summary.held_out_cost);
+  for (const auto& [name, b] : summary.on_bounds)
+    std::printf("on a bound: %s (lower in %d, upper in %d of %zu seeds)\n", name.c_str(), b.lower, b.upper, results.size());
+  if (summary.best) std::cout << "best seed " << summary.best->seed << ": " << to_json(summary.best->tuned).dump() << '\n';
   std::fprintf(stderr, "smctune: %s%s: %zu seeds, %ld evaluations in %.1f s on %d thread%s; wrote %s\n",
                job.name.c_str(), interrupted ? " (interrupted: the results so far are kept)" : "", results.size(),
                evaluations, seconds, threads, threads == 1 ? "" : "s", summary_file.c_str());

@@ -16,7 +16,7 @@
 #include "commands.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/pareto.hpp"
 #include "smctune/provenance.hpp"
 #include "smctune/ranks.hpp"
@@ -36,48 +36,43 @@ std::string label_of(const std::string& path) {
   return s;
 }
 
-std::string front_csv(const json& result) {
+std::string front_csv(const ParetoResult& result) {
   std::ostringstream os;
   os.precision(10);
   os << "controller,index";
-  for (const json& o : result.at("objectives")) os << ',' << o.get<std::string>();
+  for (Criterion o : result.objectives) os << ',' << to_string(o);
   os << ",parameters\n";
-  for (const json& c : result.at("controllers"))
-    for (const json& p : c.at("front")) {
-      os << c.at("controller").get<std::string>() << ',' << p.at("index").get<long>();
-      for (const json& o : result.at("objectives")) os << ',' << p.at("objectives").at(o.get<std::string>()).get<double>();
+  for (const ParetoResult::Controller& c : result.controllers)
+    for (const ParetoPointRecord& p : c.front) {
+      os << c.controller << ',' << p.index.value_or(0);
+      for (Criterion o : result.objectives) os << ',' << p.objectives.at(to_string(o));
       std::string params;
-      for (const auto& item : p.at("parameters").items())
-        params += (params.empty() ? "" : " ") + item.key() + "=" + format_value(item.value().get<double>());
+      for (const auto& [name, v] : p.parameters) params += (params.empty() ? "" : " ") + name + "=" + format_value(v);
       os << ",\"" << params << "\"\n";
     }
   return os.str();
 }
 
 /// points.csv for the figure: kind (paper, mark), label, controller, tracking, chattering, feasible.
-std::string points_csv(const json& result) {
+std::string points_csv(const ParetoResult& result) {
   std::ostringstream os;
   os.precision(10);
   os << "kind,label,controller,tracking,chattering,feasible\n";
-  for (const json& c : result.at("controllers")) {
-    const json& o = c.at("paper").at("objectives");
-    os << "paper,paper " << c.at("controller").get<std::string>() << ',' << c.at("controller").get<std::string>() << ','
-       << o.at("tracking").get<double>() << ',' << o.at("chattering").get<double>() << ','
-       << (c.at("paper").at("feasible").get<bool>() ? 1 : 0) << '\n';
-  }
-  for (const json& m : result.at("marks")) {
-    const json& o = m.at("objectives");
-    os << "mark," << m.at("label").get<std::string>() << ',' << m.at("gains").at("controller").get<std::string>() << ','
-       << o.at("tracking").get<double>() << ',' << o.at("chattering").get<double>() << ','
-       << (m.at("feasible").get<bool>() ? 1 : 0) << '\n';
-  }
+  const auto row = [&](const char* kind, const std::string& label, const char* controller,
+                       const std::map<std::string, double>& o, bool feasible) {
+    os << kind << ',' << label << ',' << controller << ',' << o.at("tracking") << ',' << o.at("chattering") << ','
+       << (feasible ? 1 : 0) << '\n';
+  };
+  for (const ParetoResult::Controller& c : result.controllers)
+    row("paper", "paper " + c.controller, c.controller.c_str(), c.paper.objectives, c.paper.feasible);
+  for (const MarkRecord& m : result.marks) row("mark", m.label, m.gains.name(), m.objectives, m.feasible);
   return os.str();
 }
 
 /// The overlay of every controller's front (tracking against chattering, log axes), the paper-gains
 /// points (open when infeasible) and the marks. Controller names are the toolkit's own; labels
 /// come from the data file, never from the script.
-std::string figure_script(const std::string& name, const json& result, std::optional<ChatteringMeasure> measure) {
+std::string figure_script(const std::string& name, const ParetoResult& result, std::optional<ChatteringMeasure> measure) {
   const char* chattering = "chattering: mean torque variation [N m/s]";
   if (measure == ChatteringMeasure::averaged_power) chattering = "chattering: mean averaged power [N^2 m^2]";
   if (measure == ChatteringMeasure::applied_torque_variation)
@@ -97,9 +92,9 @@ std::string figure_script(const std::string& name, const json& result, std::opti
      << "set title 'Pareto fronts of feasible points; paper gains (squares) and marked gains (triangles) evaluated on the same scenarios'\n"
      << "plot ";
   bool first = true;
-  for (const json& c : result.at("controllers"))
+  for (const ParetoResult::Controller& c : result.controllers)
     for (const LawDescriptor* law : laws())
-      if (c.at("controller") == law->name) {
+      if (c.controller == law->name) {
         const struct {
           const char* id;
           const char* label;
@@ -151,39 +146,36 @@ class ParetoProgressLine {
   std::chrono::steady_clock::time_point shown_{};
 };
 
-void print_result(const json& r) {
+void print_result(const ParetoResult& r) {
   std::printf("%-9s %7s %6s %12s %12s %12s %14s %16s\n", "control", "front", "gens", "evaluations", "best track",
               "best chatter", "hypervolume", "paper gains");
-  for (const json& c : r.at("controllers")) {
+  for (const ParetoResult::Controller& c : r.controllers) {
     double t = INFINITY, ch = INFINITY;
-    for (const json& p : c.at("front")) {
-      t = std::min(t, p.at("objectives").at("tracking").get<double>());
-      ch = std::min(ch, p.at("objectives").at("chattering").get<double>());
+    for (const ParetoPointRecord& p : c.front) {
+      t = std::min(t, p.objectives.at("tracking"));
+      ch = std::min(ch, p.objectives.at("chattering"));
     }
-    std::printf("%-9s %7zu %6d %12ld %9.4g mm %12.5g %13.4f%% %16s\n", c.at("controller").get<std::string>().c_str(),
-                c.at("front").size(), c.at("generations").get<int>(), c.at("evaluations").get<long>(), t, ch,
-                100 * c.at("hypervolume_share").get<double>(),
-                c.at("paper").at("feasible").get<bool>() ? "feasible" : "infeasible");
-    for (const json& e : c.at("epsilon"))
-      if (e.at("found").get<bool>())
-        std::printf("  epsilon check at chattering <= %.5g: tracking %.5g mm, the front %s (%+.2f%%)\n",
-                    e.at("eps").get<double>(), e.at("point").at("objectives").at("tracking").get<double>(),
-                    e.at("front_tracking").is_number() ? fmt("%.5g mm", e.at("front_tracking").get<double>()).c_str() : "none",
-                    100 * e.at("improvement").get<double>());
+    std::printf("%-9s %7zu %6d %12ld %9.4g mm %12.5g %13.4f%% %16s\n", c.controller.c_str(), c.front.size(), c.generations,
+                c.evaluations, t, ch, 100 * c.hypervolume_share, c.paper.feasible ? "feasible" : "infeasible");
+    for (const EpsilonRecord& e : c.epsilon)
+      if (e.found)
+        std::printf("  epsilon check at chattering <= %.5g: tracking %.5g mm, the front %s (%+.2f%%)\n", e.eps,
+                    e.point->objectives.at("tracking"),
+                    e.front_tracking->is_number() ? fmt("%.5g mm", e.front_tracking->get<double>()).c_str() : "none",
+                    100 * e.improvement.value_or(0));
       else
-        std::printf("  epsilon check at chattering <= %.5g: no feasible point found\n", e.at("eps").get<double>());
+        std::printf("  epsilon check at chattering <= %.5g: no feasible point found\n", e.eps);
   }
   std::printf("share of the row's front dominated by the column's front:\n%-9s", "");
-  for (const json& c : r.at("controllers")) std::printf(" %9s", c.at("controller").get<std::string>().c_str());
+  for (const ParetoResult::Controller& c : r.controllers) std::printf(" %9s", c.controller.c_str());
   std::printf("\n");
-  for (const json& a : r.at("controllers")) {
-    std::printf("%-9s", a.at("controller").get<std::string>().c_str());
-    for (const json& b : r.at("controllers"))
-      if (a.at("controller") == b.at("controller"))
+  for (const ParetoResult::Controller& a : r.controllers) {
+    std::printf("%-9s", a.controller.c_str());
+    for (const ParetoResult::Controller& b : r.controllers)
+      if (a.controller == b.controller)
         std::printf(" %9s", "-");
       else
-        std::printf(" %8.1f%%", 100 * r.at("dominance").at(a.at("controller").get<std::string>())
-                                          .at(b.at("controller").get<std::string>()).get<double>());
+        std::printf(" %8.1f%%", 100 * r.dominance.at(a.controller).at(b.controller));
     std::printf("\n");
   }
 }
@@ -221,13 +213,11 @@ int run_pareto(const ParetoArgs& args) {
   };
   if (args.resume) {
     if (!fs::exists(checkpoint_file)) throw InputError(checkpoint_file + ": nothing to resume from");
-    const json doc = read_json_file(checkpoint_file);
-    const JsonReader cr(doc, checkpoint_file);
-    cr.allow_keys({"job", "checkpoint"});
-    if (!same_job(cr.object("job").node()))
+    const auto cp = read_record<ParetoCheckpointFile>(read_json_file(checkpoint_file), checkpoint_file);
+    if (!same_job(cp.job))
       throw InputError(checkpoint_file + ": job: the checkpoint was written by a different job configuration "
                        "(resume with the same file and flags)");
-    hooks.resume = pareto_checkpoint_from_json(cr.object("checkpoint").node(), checkpoint_file);
+    hooks.resume = cp.checkpoint;
     std::fprintf(stderr, "smctune: resuming %s at controller %zu, generation %d\n", job.name.c_str(),
                  hooks.resume->finished.size() + 1, hooks.resume->generation);
   }
@@ -236,18 +226,15 @@ int run_pareto(const ParetoArgs& args) {
   hooks.stop = &run_stop_flag();
   hooks.on_generation = [&](const ParetoProgress& p) { progress.update(p); };
   hooks.on_checkpoint = [&](const ParetoCheckpoint& c) {
-    const json doc = {{"job", recorded_job}, {"checkpoint", to_json(c)}};
+    const json doc = to_json_fields(ParetoCheckpointFile{recorded_job, c});
     write_file_atomic(checkpoint_file, dump_json(doc, checkpoint_file, 1) + "\n");
   };
-  json result = run_pareto(job, marks, hooks);
-  json prov = provenance();
-  const json versions = optimiser_versions();
-  for (const auto& item : versions.items()) prov["libraries"][item.key()] = item.value();
-  result["provenance"] = prov;
-  const bool interrupted = result.at("interrupted").get<bool>();
+  ParetoResult result = run_pareto(job, marks, hooks);
+  result.provenance = result_provenance();
+  const bool interrupted = result.interrupted;
 
   OutputSet files;
-  files.add(result_file, dump_json(result, result_file) + "\n");
+  files.add(result_file, dump_json(to_json_fields(result), result_file) + "\n");
   files.add(front_file, front_csv(result));
   files.add(points_file, points_csv(result));
   files.add(script_file, figure_script(job.name, result, job.chattering_measure));
@@ -267,21 +254,19 @@ int run_pareto(const ParetoArgs& args) {
 
 int run_pick(const PickArgs& args) {
   const json doc = read_json_file(args.file);
-  const JsonReader r(doc, args.file);
-  if (!r.has("study") || doc.at("study") != "pareto")
+  if (!doc.is_object() || !doc.contains("study") || doc.at("study") != "pareto")
     throw InputError(args.file + ": study: not a pareto result (written by smctune pareto)");
-  const json& controllers = r.array("controllers");
-  const json* chosen = nullptr;
+  const ParetoResult result = read_record<ParetoResult>(doc, args.file);
+  const ParetoResult::Controller* chosen = nullptr;
   std::string names;
-  for (const json& c : controllers) {
-    const std::string id = JsonReader(c, args.file, "controllers[]").get_string("controller");
-    names += (names.empty() ? "" : ", ") + id;
-    if ((args.controller.empty() && controllers.size() == 1) || id == args.controller) chosen = &c;
+  for (const ParetoResult::Controller& c : result.controllers) {
+    names += (names.empty() ? "" : ", ") + c.controller;
+    if ((args.controller.empty() && result.controllers.size() == 1) || c.controller == args.controller) chosen = &c;
   }
   if (!chosen)
     throw InputError("--controller: " + (args.controller.empty() ? std::string("required: the result has ") + names
                                                                   : "\"" + args.controller + "\" is not in the result (" + names + ")"));
-  const json& front = JsonReader(*chosen, args.file, "controller").array("front");
+  const std::vector<ParetoPointRecord>& front = chosen->front;
   if (front.empty()) throw InputError(args.file + ": the front of " + args.controller + " is empty");
   long index = -1;
   if (args.index >= 0) {
@@ -295,30 +280,28 @@ int run_pick(const PickArgs& args) {
     const char* limited = by_chattering ? "chattering" : "tracking";
     const char* minimised = by_chattering ? "tracking" : "chattering";
     for (std::size_t i = 0; i < front.size(); ++i) {
-      const json& o = front[i].at("objectives");
-      if (o.at(limited).get<double>() > bound) continue;
-      if (index < 0 || o.at(minimised).get<double>() < front[static_cast<std::size_t>(index)].at("objectives").at(minimised).get<double>())
+      const std::map<std::string, double>& o = front[i].objectives;
+      if (o.at(limited) > bound) continue;
+      if (index < 0 || o.at(minimised) < front[static_cast<std::size_t>(index)].objectives.at(minimised))
         index = static_cast<long>(i);
     }
     if (index < 0)
       throw InputError(std::string("--max-") + limited + ": no front point has " + limited + " <= " + format_value(bound));
   }
-  const json& point = front[static_cast<std::size_t>(index)];
-  const std::string controller = chosen->at("controller");
-  json out = {{"study", "pick"},
-              {"tuned", point.at("gains")},
-              {"controller", controller},
-              {"index", index},
-              {"point", point},
-              {"pareto", {{"job", doc.at("job")}, {"file", fs::path(args.file).filename().string()}}},
-              {"provenance", provenance()}};
+  PickedPoint out;
+  out.point = front[static_cast<std::size_t>(index)];
+  out.tuned = out.point.gains;
+  out.controller = chosen->controller;
+  out.index = index;
+  out.pareto = {result.job, fs::path(args.file).filename().string()};
+  out.provenance = provenance();
+  const ParetoJob job = pareto_job_from_json(result.job, Where(args.file, "job"));
   const std::string target = !args.out.empty()
                                  ? args.out
                                  : (fs::path(args.file).parent_path() /
-                                    (doc.at("job").at("name").get<std::string>() + "." + controller + ".pick" +
-                                     std::to_string(index) + ".tuned.json")).string();
-  write_file_atomic(target, dump_json(out, target) + "\n");
-  std::printf("picked %s point %ld: %s\n", controller.c_str(), index, point.at("objectives").dump().c_str());
+                                    (job.name + "." + out.controller + ".pick" + std::to_string(index) + ".tuned.json")).string();
+  write_file_atomic(target, dump_json(to_json_fields(out), target) + "\n");
+  std::printf("picked %s point %ld: %s\n", out.controller.c_str(), index, json(out.point.objectives).dump().c_str());
   std::fprintf(stderr, "smctune: wrote %s (simulate -g, compare -g and verify accept it)\n", target.c_str());
   return 0;
 }

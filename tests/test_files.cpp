@@ -11,7 +11,7 @@
 
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
+#include "smctune/fields.hpp"
 
 using namespace smctune;
 namespace fs = std::filesystem;
@@ -119,7 +119,12 @@ TEST(Json, MessagesStayOneLineWhateverTheFileHolds) {
   EXPECT_EQ(syntax.rfind("n.json:1:", 0), 0u) << syntax;
   EXPECT_NE(syntax.find(": a\\x0ab[1]: invalid JSON"), std::string::npos) << syntax;
   const nlohmann::json doc = parse_json(R"({"a\nb": 1})", "k.json");
-  const std::string key = error_of([&] { JsonReader(doc, "k.json").allow_keys({"c"}); });
+  const std::string key = error_of([&] {
+    FieldReader r(doc, Where("k.json"), Presence::optional);
+    double c = 0;
+    r("c", c);
+    r.finish();
+  });
   EXPECT_EQ(key.rfind("k.json: a\\x0ab: unknown key (allowed: c) (got 1)", 0), 0u) << key;
   EXPECT_EQ(std::string(InputError("a\tb\x7f\n").what()), "a\\x09b\\x7f\\x0a");
 }

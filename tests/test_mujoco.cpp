@@ -106,7 +106,7 @@ TEST(Mjcf, EveryShippedSetCompilesInMujocoWithAToolSite) {
         MujocoOptions o;
         o.integrator = integrator;
         o.timestep = 2.5e-4;
-        const MujocoModel mm(p, o, set, "plant");
+        const MujocoModel mm(p, o, Where(set, "plant"));
         const mjModel* m = mm.model();
         EXPECT_EQ(m->nq, 6);
         EXPECT_EQ(m->nv, 6);
@@ -140,7 +140,7 @@ TEST(Mjcf, NamesAreEscapedAndNumbersKeepTheirBits) {
   RobotParams p = resolve_robot_params("paper");
   p.name = "a<b>&\"c\"";
   p.links[2].com[0] = 0.1 + 1e-17 * 3;  // not a short decimal
-  const MujocoModel mm(p, {}, "test", "plant");
+  const MujocoModel mm(p, {}, Where("test", "plant"));
   EXPECT_NE(mm.mjcf().find("smctune-a&lt;b&gt;&amp;&quot;c&quot;"), std::string::npos);
   EXPECT_EQ(mm.model()->body_mass[3], p.links[2].mass);
 }
@@ -150,7 +150,7 @@ TEST(Mjcf, AModelMujocoRejectsIsOneLineNamingTheField) {
   p.links[5].mass = 1e-20;  // valid for us (> 0), below MuJoCo's mjMINVAL for a moving body
   p.links[5].inertia = Mat3::Identity() * 1e-20;
   try {
-    const MujocoModel mm(p, {}, "tiny.json", "plant");
+    const MujocoModel mm(p, {}, Where("tiny.json", "plant"));
     FAIL() << "MuJoCo accepted a massless link";
   } catch (const InputError& e) {
     const std::string msg = e.what();
@@ -173,7 +173,7 @@ TEST(MujocoCrossCheck, MassMatrixBiasForwardDynamicsAndToolSiteAgreeAtRandomStat
   for (const std::string& set : shipped_sets())
     for (bool extra : {false, true}) {
       const RobotModel model(variant(set, extra));
-      const MujocoModel mm(model.params(), {}, set, "plant");
+      const MujocoModel mm(model.params(), {}, Where(set, "plant"));
       mjData* d = mj_makeData(mm.model());
       ASSERT_NE(d, nullptr);
       Workspace ws;
@@ -470,8 +470,8 @@ TEST(Friction, ViscousFrictionDecaysASpinningWristExponentiallyOnBothEngines) {
   rk4.timestep = 1e-4;
   MujocoOptions euler;
   euler.integrator = MujocoIntegrator::euler;
-  const MujocoModel m_rk4(model.params(), rk4, "test", "plant"),
-      m_euler(model.params(), euler, "test", "plant");
+  const MujocoModel m_rk4(model.params(), rk4, Where("test", "plant")),
+      m_euler(model.params(), euler, Where("test", "plant"));
   MujocoPlant p_rk4(m_rk4), p_euler(m_euler);
   const auto a = spin(ours, 1000), c = spin(p_rk4, 1000), e = spin(p_euler, 1000);
   double err_ours = 0, err_rk4 = 0, err_euler = 0, others = 0;
@@ -501,7 +501,7 @@ TEST(Friction, CoulombFrictionStopsASpinningWristOnBothEngines) {
   PlantIntegrator ours(model, IntegratorOptions{});
   MujocoOptions rk4;
   rk4.timestep = 1e-4;
-  const MujocoModel mm(model.params(), rk4, "test", "plant");
+  const MujocoModel mm(model.params(), rk4, Where("test", "plant"));
   MujocoPlant mj(mm);
   const auto a = spin(ours, 2000), c = spin(mj, 2000);
   double err_ours = 0, err_sliding = 0, rest = 0, others = 0;
@@ -530,7 +530,7 @@ TEST(Friction, AFallingArmWithViscousFrictionAgreesOnBothEngines) {
   PlantIntegrator ours(model, IntegratorOptions{});
   MujocoOptions rk4;
   rk4.timestep = 1e-4;
-  const MujocoModel mm(p, rk4, "test", "plant");
+  const MujocoModel mm(p, rk4, Where("test", "plant"));
   MujocoPlant mj(mm);
   Vec6 qa = paper_initial_configuration(), dqa = Vec6::Zero(), qb = qa, dqb = dqa;
   double diff = 0;

@@ -158,7 +158,7 @@ TEST(InnerLoop, TheMujocoPlantAllocatesNothingPerPeriod) {
       MujocoOptions o;
       o.integrator = integrator;
       o.timestep = 2.5e-4;
-      const MujocoModel mm(model.params(), o, "test", "plant");
+      const MujocoModel mm(model.params(), o, Where("test", "plant"));
       MujocoPlant plant(mm);
       Vec6 q = paper_initial_configuration(), dq = Vec6::Zero();
       const Vec6 tau = gravity_torque(model, ws, q);

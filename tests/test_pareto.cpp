@@ -141,7 +141,7 @@ class ParetoRun : public ::testing::Test {
   static void SetUpTestSuite() {
     job_ = new ParetoJob(pareto_job_from_json(small_job(), "small.json"));
     ParetoHooks hooks;
-    result_ = new json(json::parse(run_pareto(*job_, {}, hooks).dump()));
+    result_ = new json(json::parse(to_json_fields(run_pareto(*job_, {}, hooks)).dump()));
   }
   static void TearDownTestSuite() {
     delete job_;
@@ -179,7 +179,7 @@ TEST_F(ParetoRun, IsBitIdenticalForTwoThreadsAndAResumedRun) {
   ParetoJob two = *job_;
   two.threads = 2;
   ParetoHooks plain;
-  expect_same(without_timings(run_pareto(two, {}, plain)), without_timings(*result_), "two threads");
+  expect_same(without_timings(to_json_fields(run_pareto(two, {}, plain))), without_timings(*result_), "two threads");
   // stopped after generation 3 of the second controller, then resumed from its checkpoint
   std::atomic<bool> stop{false};
   std::optional<ParetoCheckpoint> last;
@@ -189,14 +189,14 @@ TEST_F(ParetoRun, IsBitIdenticalForTwoThreadsAndAResumedRun) {
     if (p.controller == 1 && p.generation == 3) stop = true;
   };
   cut.on_checkpoint = [&](const ParetoCheckpoint& c) { last = c; };
-  const json partial = run_pareto(*job_, {}, cut);
+  const json partial = to_json_fields(run_pareto(*job_, {}, cut));
   EXPECT_TRUE(partial.at("interrupted").get<bool>());
   ASSERT_TRUE(last.has_value());
   EXPECT_EQ(last->finished.size(), 1u);
   EXPECT_EQ(last->generation, 3);
   ParetoHooks again;
   again.resume = pareto_checkpoint_from_json(to_json(*last), "checkpoint");
-  expect_same(without_timings(run_pareto(*job_, {}, again)), without_timings(*result_), "resumed");
+  expect_same(without_timings(to_json_fields(run_pareto(*job_, {}, again))), without_timings(*result_), "resumed");
 }
 
 TEST_F(ParetoRun, VerifyReproducesItAndCatchesTampering) {
@@ -235,7 +235,7 @@ TEST(Pareto, TheEpsilonConstraintOptimaLieOnTheEvolutionaryFrontWithinTheStatedM
   doc["search"] = {{"population", 40}, {"generations", 30}, {"seed", 1}};
   doc["epsilon_check"] = {{"levels", 3}, {"max_evaluations", 60}};
   ParetoHooks hooks;
-  const json r = run_pareto(pareto_job_from_json(doc, "eps.json"), {}, hooks);
+  const json r = to_json_fields(run_pareto(pareto_job_from_json(doc, "eps.json"), {}, hooks));
   const json& eps = r.at("controllers")[0].at("epsilon");
   ASSERT_EQ(eps.size(), 3u);
   for (const json& e : eps) {

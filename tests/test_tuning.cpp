@@ -223,7 +223,7 @@ TEST(Tuning, WholeJobIsBitIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(to_json(oa.after), to_json(ob.after));
   ASSERT_EQ(oa.stages.size(), ob.stages.size());
   for (std::size_t i = 0; i < oa.stages.size(); ++i) {
-    json x = oa.stages[i], y = ob.stages[i];
+    json x = to_json_fields(oa.stages[i]), y = to_json_fields(ob.stages[i]);
     x.erase("seconds");  // wall time is the one thing allowed to differ
     y.erase("seconds");
     EXPECT_EQ(x, y);
@@ -263,7 +263,7 @@ TEST(Tuning, StopFlagEndsTheJobWithTheBestSoFarAndAResumeContinues) {
   EXPECT_LE(resumed.after.total, last->best_cost);
   // the stages count every session's evaluations, so they add up to the job's
   long staged = 0;
-  for (const json& s : resumed.stages) staged += s.at("evaluations").get<long>();
+  for (const StageRecord& s : resumed.stages) staged += s.evaluations;
   EXPECT_EQ(staged, resumed.evaluations);
   EXPECT_EQ(resumed.stages.size(), 2u);
 }
@@ -279,7 +279,7 @@ TEST(Tuning, APolishedJobEndsWhereNoStepAndNoSnappedExponentPairImproves) {
   const JobConfig j = job(doc);
   JobHooks hooks;
   const JobOutcome o = run_job(j, hooks);
-  ASSERT_TRUE(o.stages.back().at("local_minimum").get<bool>()) << o.stages.back().dump();
+  ASSERT_TRUE(o.stages.back().local_minimum) << to_json_fields(o.stages.back()).dump();
   const ScenarioSet set(j.cost.scenarios, j.cost.weights, j.cost.aggregation, "t", 2);
   EXPECT_EQ(improving_move(j, set, o.best_x, 0.01, 0.0), "");
   ASSERT_TRUE(o.snapped_cost.has_value());

@@ -7,7 +7,6 @@
 #include "smctune/fields.hpp"
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
@@ -36,9 +35,31 @@ RobotParams ModelSpec::resolve(const Where& at) const {
   if (payload) p.payload = *payload;
   if (armature) p.armature = *armature;
   if (friction) p.friction = *friction;
-  p.validate(at.file() + " (" + at.path() + ")");
+  p.validate(at / "params");
   return p;
 }
+
+void ModelSpec::validate(const Where& at) const {
+  (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);
+  if (friction) friction->validate(at / "friction");
+  if (engine == PlantEngine::mujoco) (at / "timestep").check_range(mujoco.timestep, 0, 1, true);
+}
+
+void read_value(const json& v, const Where& at, RobotSetField<std::string, std::optional<RobotParams>> f) {
+  read_named_or_inline(v, at, f.params, f.set, robot_params_from_json, resolve_robot_params);
+}
+
+json write_value(RobotSetField<const std::string, const std::optional<RobotParams>> f) {
+  return write_named_or_inline(f.params, f.set);
+}
+
+void read_value(const json& v, const Where& at, JointOverride<std::optional<Vec6>> f) {
+  Vec6 x = Vec6::Zero();
+  read_value(v, at, per_joint(x));
+  f.value = x;
+}
+
+json write_value(JointOverride<const std::optional<Vec6>> f) { return vec_json(*f.value); }
 
 void read_value(const json& v, const Where& at, PlantEngine& out) {
   std::string name;
@@ -52,57 +73,13 @@ void read_value(const json& v, const Where& at, PlantEngine& out) {
 }
 
 ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base) {
-  const std::string& source = at.file();
-  const JsonReader r(node, at);
-  r.allow_keys({"params", "mass_scale", "payload", "armature", "friction", "engine", "integrator",
-                "timestep"});
-  if (r.has("params") && r.node().at("params").is_object()) {
-    base.set = robot_params_from_json(r.node().at("params"), source + " (" + r.field("params") + ")");
-    base.params = base.set->name;
-  } else if (r.has("params") || !base.set) {
-    base.params = r.get_string("params", base.params);
-    try {
-      base.set = resolve_robot_params(base.params);
-    } catch (const InputError& e) {
-      fail(source, r.field("params"), e.what(), "\"" + base.params + "\"");
-    }
-  }
-  base.mass_scale = r.get_number("mass_scale", base.mass_scale);
-  if (r.has("payload")) {
-    Payload payload;
-    read_fields(r.node().at("payload"), r.where("payload"), payload);
-    base.payload = payload;
-  }
-  if (r.has("armature")) base.armature = r.get_joint_values("armature", Vec6::Zero());
-  if (r.has("friction")) base.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
-  if (r.has("engine")) read_value(r.node().at("engine"), r.where("engine"), base.engine);
-  for (const char* key : {"integrator", "timestep"})
-    if (r.has(key) && base.engine != PlantEngine::mujoco)
-      fail(source, r.field(key),
-           "applies to engine \"mujoco\" only (ours takes simulation.integrator and substeps)",
-           format_json(r.node().at(key)));
-  if (r.has("integrator"))
-    base.mujoco.integrator =
-        mujoco_integrator_from_string(r.get_string("integrator"), r.where("integrator"));
-  if (r.has("timestep")) {
-    base.mujoco.timestep = r.get_number("timestep");
-    check_range(source, r.field("timestep"), base.mujoco.timestep, 0, 1, true);
-  }
+  read_fields(node, at, base);
+  if (!base.set) read_value(json(base.params), at / "params", RobotSetField<std::string, std::optional<RobotParams>>{base.params, base.set});
+  base.validate(at);
   return base;
 }
 
-json to_json(const ModelSpec& m) {
-  json j = {{"params", m.set ? to_json(*m.set) : json(m.params)}, {"mass_scale", m.mass_scale}};
-  if (m.payload) j["payload"] = to_json_fields(*m.payload);
-  if (m.armature) j["armature"] = vec_json(*m.armature);
-  if (m.friction) j["friction"] = to_json_fields(*m.friction);
-  if (m.engine == PlantEngine::mujoco) {
-    j["engine"] = to_string(m.engine);
-    j["integrator"] = to_string(m.mujoco.integrator);
-    j["timestep"] = m.mujoco.timestep;
-  }
-  return j;
-}
+json to_json(const ModelSpec& m) { return to_json_fields(m); }
 
 // ---- experiment files -------------------------------------------------------------------------
 
@@ -113,8 +90,7 @@ constexpr const char* kOnlyThePlant = "only the plant has an engine (the control
 void read_value(const json& v, const Where& at, ModelSpec& out) { out = model_spec_from_json(v, at, out); }
 json write_value(const ModelSpec& spec) { return to_json(spec); }
 
-Experiment experiment_from_json(const json& doc, const std::string& source) {
-  const Where at(source);
+Experiment experiment_from_json(const json& doc, const Where& at) {
   if (doc.is_object() && doc.contains("controller_model") && doc.at("controller_model").is_object())
     for (const char* key : {"engine", "integrator", "timestep"})  // before the plant's own message
       if (const json& cm = doc.at("controller_model"); cm.contains(key))

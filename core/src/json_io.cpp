@@ -45,7 +45,7 @@ namespace {
 /// (nlohmann would keep the last value silently).
 class StrictBuilder final : public json::json_sax_t {
  public:
-  StrictBuilder(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+  StrictBuilder(const std::string& text, const std::string& file) : text_(text), file_(file) {}
   json result;
 
   bool null() override { return add(json(nullptr)); }
@@ -85,7 +85,7 @@ class StrictBuilder final : public json::json_sax_t {
       what = what.substr(close + 2);
     if (ex.id == 406) what = "number out of the range of a double: " + what;
     const std::string field = path_in_progress();
-    throw InputError(source_ + ":" + location(position) + ": " + (field.empty() ? "" : field + ": ") +
+    throw InputError(file_ + ":" + location(position) + ": " + (field.empty() ? "" : field + ": ") +
                      "invalid JSON: " + what);
   }
 
@@ -106,7 +106,7 @@ class StrictBuilder final : public json::json_sax_t {
     if (frames_.size() < kMaxJsonDepth) return;
     std::string field = path_in_progress();
     if (field.size() > 80) field = field.substr(0, 77) + "...";
-    throw InputError(source_ + ": " + (field.empty() ? "(top level)" : field) +
+    throw InputError(file_ + ": " + (field.empty() ? "(top level)" : field) +
                      ": arrays and objects nested more than " + std::to_string(kMaxJsonDepth) +
                      " levels deep (got a deeper value)");
   }
@@ -171,12 +171,12 @@ class StrictBuilder final : public json::json_sax_t {
   void check_duplicate() {
     if (!pending_ || pending_->depth != frames_.size()) return;
     const Frame& f = frames_.back();
-    throw InputError(source_ + ": " + pending_->field + ": key given twice in one object (first " +
+    throw InputError(file_ + ": " + pending_->field + ": key given twice in one object (first " +
                      pending_->first + ", then " + format_json(f.node->at(f.key)) + ")");
   }
 
   const std::string& text_;
-  const std::string& source_;
+  const std::string& file_;
   std::vector<Frame> frames_;
   std::optional<Duplicate> pending_;
 };
@@ -193,8 +193,8 @@ void check_finite(const json& v, const std::string& what, const std::string& fie
 
 }  // namespace
 
-json parse_json(const std::string& text, const std::string& source) {
-  StrictBuilder builder(text, source);
+json parse_json(const std::string& text, const std::string& file) {
+  StrictBuilder builder(text, file);
   json::sax_parse(text, &builder);
   return std::move(builder.result);
 }

@@ -7,7 +7,7 @@
 
 #include "smctune/control.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
+#include "smctune/fields.hpp"
 #include "laws/model_based.hpp"
 
 namespace smctune {
@@ -84,51 +84,71 @@ json joint_json(const Vec6& v) {
   return std::vector<double>(v.data(), v.data() + kDof);
 }
 
+/// One gain as a field: a per-joint gain is one number or 6 (written as one when all are equal), a
+/// one-number gain one number held in every entry.
+template <class V>
+struct GainValue {
+  V& value;
+  bool per_joint;
+};
+void read_value(const json& v, const Where& at, GainValue<Vec6> out) {
+  if (out.per_joint) return read_value(v, at, per_joint(out.value));
+  double x = 0;
+  read_value(v, at, x);
+  out.value.setConstant(x);
+}
+json write_value(GainValue<const Vec6> g) { return g.per_joint ? joint_json(g.value) : json(g.value[0]); }
+
+template <class G, class Archive>
+void gain_fields(G& g, Archive& a) {
+  for (std::size_t i = 0; i < g.law().gains.size(); ++i) {
+    const GainSpec& s = g.law().gains[i];
+    auto& v = g.at(static_cast<int>(i));
+    a(s.key, GainValue<std::remove_reference_t<decltype(v)>>{v, s.per_joint});
+  }
+}
+
 }  // namespace
 
-void Gains::validate(const std::string& source) const {
+void Gains::validate(const Where& at) const {
   for (std::size_t i = 0; i < values_.size(); ++i) {
     const GainSpec& g = law_->gains[i];
     const Vec6& v = values_[i];
     if (!g.per_joint && !(v.array() == v[0]).all())
       throw std::logic_error(std::string("Gains: one-number gain ") + g.key + " differs between joints");
-    for (int j = 0; j < (g.per_joint ? kDof : 1); ++j)
-      if (!in_domain(g.domain, v[j]))
-        fail(source, std::string("gains.") + g.key + (g.per_joint ? "[" + std::to_string(j) + "]" : ""),
-             domain_words(g.domain), v[j]);
+    for (int j = 0; j < (g.per_joint ? kDof : 1); ++j) {
+      const Where gain = at / "gains" / g.key;
+      if (!in_domain(g.domain, v[j])) (g.per_joint ? gain[static_cast<std::size_t>(j)] : gain).fail(domain_words(g.domain), v[j]);
+    }
   }
-  if (law_->check) law_->check(*this, source);
+  if (law_->check) law_->check(*this, at);
 }
 
-Gains gains_from_json(const json& doc, const std::string& source) {
-  const JsonReader r(doc, source);
-  r.allow_keys({"controller", "gains", "note"});
-  const LawDescriptor& law = find_law(r.get_string("controller"), r.where("controller"));
-  Gains g(law);
-  const JsonReader k = r.object("gains");
-  for (const auto& item : k.node().items())
-    if (law.index(item.key()) < 0) {
-      std::string list;
-      for (const GainSpec& s : law.gains) list += (list.empty() ? "" : ", ") + std::string(s.key);
-      fail(source, k.field(item.key()), "unknown key (allowed: " + list + ")", format_json(item.value()));
-    }
-  for (const GainSpec& s : law.gains) {
-    if (!k.has(s.key)) continue;
-    if (s.per_joint) g.set(s.key, k.get_joint_values(s.key, g.vec(s.key)));
-    else g.set(s.key, k.get_number(s.key));
-  }
-  g.validate(source);
+void read_value(const json& v, const Where& at, Gains& out) {
+  FieldReader r(v, at, Presence::optional);
+  std::string controller, note;
+  r.required("controller", controller);
+  r("note", note);
+  Gains g(find_law(controller, at / "controller"));
+  r.group("gains", [&](FieldReader& k) { gain_fields(g, k); }, true);
+  r.finish();
+  out = std::move(g);
+}
+
+json write_value(const Gains& g) {
+  FieldWriter k;
+  gain_fields(g, k);
+  return {{"controller", g.name()}, {"gains", k.take()}};
+}
+
+Gains gains_from_json(const json& doc, const Where& at) {
+  Gains g;
+  read_value(doc, at, g);
+  g.validate(at);
   return g;
 }
 
-json to_json(const Gains& g) {
-  json k = json::object();
-  for (std::size_t i = 0; i < g.law().gains.size(); ++i) {
-    const GainSpec& s = g.law().gains[i];
-    k[s.key] = s.per_joint ? joint_json(g.at(static_cast<int>(i))) : json(g.at(static_cast<int>(i))[0]);
-  }
-  return {{"controller", g.name()}, {"gains", k}};
-}
+json to_json(const Gains& g) { return write_value(g); }
 
 Gains paper_gains(const LawDescriptor& law) { return Gains(law); }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/mujoco.hpp"
 
@@ -52,6 +53,12 @@ const char* mjcf_integrator(MujocoIntegrator i) {
 
 }  // namespace
 
+void read_value(const nlohmann::json& v, const Where& at, MujocoIntegrator& out) {
+  std::string text;
+  read_value(v, at, text);
+  out = mujoco_integrator_from_string(text, at);
+}
+
 MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const Where& at) {
   for (const EnumName<MujocoIntegrator>& e : kMujocoIntegrators)
     if (text == e.name) return e.value;
@@ -61,19 +68,15 @@ MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const Wh
 }
 
 void validate_mujoco_options(const MujocoOptions& o, double period, const Where& at) {
-  const std::string& source = at.file();
-  const std::string field = (at / "timestep").path();
-  check_range(source, field, o.timestep, 0, 1, true);
+  const Where field = at / "timestep";
+  field.check_range(o.timestep, 0, 1, true);
   const double steps = std::round(period / o.timestep);
   if (!(steps >= 1) || std::abs(steps * o.timestep - period) > 1e-9 * period)
-    fail(source, field,
-         "must divide the control period (" + format_value(period) + " s) to 1e-9 relative",
-         o.timestep);
+    field.fail("must divide the control period (" + format_value(period) + " s) to 1e-9 relative", o.timestep);
   if (steps > kMaxMujocoStepsPerPeriod)
-    fail(source, field,
-         "gives more than " + std::to_string(kMaxMujocoStepsPerPeriod) +
-             " MuJoCo steps per control period (" + format_value(period) + " s)",
-         o.timestep);
+    field.fail("gives more than " + std::to_string(kMaxMujocoStepsPerPeriod) + " MuJoCo steps per control period (" +
+                   format_value(period) + " s)",
+               o.timestep);
 }
 
 std::string to_mjcf(const RobotParams& p, const MujocoOptions& options) {

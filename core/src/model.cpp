@@ -11,63 +11,70 @@
 
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
 
 namespace smctune {
 namespace {
 
 using nlohmann::json;
 
-void check_inertia(const std::string& source, const std::string& field, const Mat3& I) {
+void check_inertia(const Where& at, const Mat3& I) {
   const double scale = I.cwiseAbs().maxCoeff();
-  if (!I.allFinite()) fail(source, field, "must be finite", format_matrix(I));
-  if ((I - I.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(scale, 1e-300))
-    fail(source, field, "must be symmetric", format_matrix(I));
+  if (!I.allFinite()) at.fail("must be finite", format_matrix(I));
+  if ((I - I.transpose()).cwiseAbs().maxCoeff() > 1e-12 * std::max(scale, 1e-300)) at.fail("must be symmetric", format_matrix(I));
   const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Mat3>(I, Eigen::EigenvaluesOnly)
                                 .eigenvalues();  // ascending
-  if (!(scale <= kMaxInertia)) fail(source, field, "must have entries in [-1e4, 1e4] kg m^2", format_matrix(I));
-  if (!(e[0] > 0)) fail(source, field, "must be positive definite (principal moments " +
-                                           format_values(e) + ")", format_matrix(I));
+  if (!(scale <= kMaxInertia)) at.fail("must have entries in [-1e4, 1e4] kg m^2", format_matrix(I));
+  if (!(e[0] > 0)) at.fail("must be positive definite (principal moments " + format_values(e) + ")", format_matrix(I));
   // the largest principal moment cannot exceed the sum of the other two (physical rigid body)
   if (e[2] > (e[0] + e[1]) * (1 + 1e-9))
-    fail(source, field, "breaks the triangle inequality of principal moments " + format_values(e),
-         format_matrix(I));
+    at.fail("breaks the triangle inequality of principal moments " + format_values(e), format_matrix(I));
 }
 
 }  // namespace
 
-void RobotParams::validate(const std::string& source) const {
+void read_value(const json& v, const Where& at, LinkColumn<Links> column) {
+  Vec6 values;
+  read_value(v, at, values);
+  for (int i = 0; i < kDof; ++i) column.links[static_cast<std::size_t>(i)].*column.member = values[i];
+}
+
+json write_value(LinkColumn<const Links> column) {
+  json a = json::array();
+  for (const LinkParams& L : column.links) a.push_back(L.*column.member);
+  return a;
+}
+
+void RobotParams::validate(const Where& at) const {
   // Ranges (docs/MODEL.md) far beyond any arm, but small enough that no dynamics output overflows.
-  if (name.empty()) fail(source, "name", "must not be empty", "\"\"");
-  for (int i = 0; i < kDof; ++i) {
+  if (name.empty()) (at / "name").fail("must not be empty", "\"\"");
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i) {
     const LinkParams& L = links[i];
-    const std::string p = "links[" + std::to_string(i) + "]";
-    const std::string j = "[" + std::to_string(i) + "]";
-    check_range(source, "dh.d" + j, L.d, -kMaxLength, kMaxLength);
-    check_range(source, "dh.a" + j, L.a, -kMaxLength, kMaxLength);
-    if (!std::isfinite(L.alpha)) fail(source, "dh.alpha" + j, "must be finite", L.alpha);
-    check_range(source, p + ".mass", L.mass, 0, kMaxMass, true);
-    for (int k = 0; k < 3; ++k)
-      check_range(source, p + ".com[" + std::to_string(k) + "]", L.com[k], -kMaxLength, kMaxLength);
-    check_inertia(source, p + ".inertia", L.inertia);
+    const Where link = (at / "links")[i], dh = at / "dh";
+    (dh / "d")[i].check_range(L.d, -kMaxLength, kMaxLength);
+    (dh / "a")[i].check_range(L.a, -kMaxLength, kMaxLength);
+    if (!std::isfinite(L.alpha)) (dh / "alpha")[i].fail("must be finite", L.alpha);
+    (link / "mass").check_range(L.mass, 0, kMaxMass, true);
+    for (std::size_t k = 0; k < 3; ++k) (link / "com")[k].check_range(L.com[static_cast<Eigen::Index>(k)], -kMaxLength, kMaxLength);
+    check_inertia(link / "inertia", L.inertia);
   }
-  auto check_vec = [&](const std::string& field, const Vec6& v, double lo, double hi, bool open) {
-    for (int i = 0; i < kDof; ++i) check_range(source, field + "[" + std::to_string(i) + "]", v[i], lo, hi, open);
+  auto check_vec = [&](const Where& field, const Vec6& v, double lo, double hi, bool open) {
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i) field[i].check_range(v[static_cast<Eigen::Index>(i)], lo, hi, open);
   };
-  check_vec("limits.torque", torque_limit, 0, kMaxTorque, true);
-  check_vec("limits.velocity", velocity_limit, 0, kMaxJointSpeed, true);
-  check_vec("limits.position_min", position_min, -kMaxJointAngle, kMaxJointAngle, false);
-  check_vec("limits.position_max", position_max, -kMaxJointAngle, kMaxJointAngle, false);
-  for (int i = 0; i < kDof; ++i)
-    if (!(position_min[i] < position_max[i]))
-      fail(source, "limits.position_min[" + std::to_string(i) + "]",
-           "must be below limits.position_max (" + std::to_string(position_max[i]) + ")",
-           position_min[i]);
-  check_vec("armature", armature, 0, kMaxInertia, false);
-  payload.validate(Where(source, "payload"));
-  for (int k = 0; k < 3; ++k)
-    check_range(source, "gravity[" + std::to_string(k) + "]", gravity[k], -kMaxGravity, kMaxGravity);
-  friction.validate(Where(source, "friction"));
+  const Where limits = at / "limits";
+  check_vec(limits / "torque", torque_limit, 0, kMaxTorque, true);
+  check_vec(limits / "velocity", velocity_limit, 0, kMaxJointSpeed, true);
+  check_vec(limits / "position_min", position_min, -kMaxJointAngle, kMaxJointAngle, false);
+  check_vec(limits / "position_max", position_max, -kMaxJointAngle, kMaxJointAngle, false);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i) {
+    const auto j = static_cast<Eigen::Index>(i);
+    if (!(position_min[j] < position_max[j]))
+      (limits / "position_min")[i].fail("must be below limits.position_max (" + std::to_string(position_max[j]) + ")",
+                                        position_min[j]);
+  }
+  check_vec(at / "armature", armature, 0, kMaxInertia, false);
+  payload.validate(at / "payload");
+  for (std::size_t k = 0; k < 3; ++k) (at / "gravity")[k].check_range(gravity[static_cast<Eigen::Index>(k)], -kMaxGravity, kMaxGravity);
+  friction.validate(at / "friction");
 }
 
 void Payload::validate(const Where& at) const {
@@ -90,47 +97,10 @@ Vec6 JointFriction::torque(const Vec6& dq) const {
   return f;
 }
 
-RobotParams robot_params_from_json(const json& doc, const std::string& source) {
-  JsonReader r(doc, source);
+RobotParams robot_params_from_json(const json& doc, const Where& at) {
   RobotParams p;
-  r.allow_keys({"name", "provenance", "dh", "links", "limits", "armature", "payload", "gravity",
-                "friction"});
-  p.name = r.get_string("name");
-  p.provenance = r.get_string("provenance");
-  {
-    JsonReader dh = r.object("dh");
-    dh.allow_keys({"d", "a", "alpha"});
-    const Vec6 d = dh.get_vec<kDof>("d"), a = dh.get_vec<kDof>("a"),
-               alpha = dh.get_vec<kDof>("alpha");
-    for (int i = 0; i < kDof; ++i) {
-      p.links[i].d = d[i];
-      p.links[i].a = a[i];
-      p.links[i].alpha = alpha[i];
-    }
-  }
-  {
-    const json& links = r.array("links", kDof);
-    for (int i = 0; i < kDof; ++i) {
-      JsonReader L(links[i], source, "links[" + std::to_string(i) + "]");
-      L.allow_keys({"mass", "com", "inertia", "note"});
-      p.links[i].mass = L.get_number("mass");
-      p.links[i].com = L.get_vec<3>("com");
-      p.links[i].inertia = L.get_mat3("inertia");
-    }
-  }
-  {
-    JsonReader lim = r.object("limits");
-    lim.allow_keys({"torque", "velocity", "position_min", "position_max"});
-    p.torque_limit = lim.get_vec<kDof>("torque");
-    p.velocity_limit = lim.get_vec<kDof>("velocity");
-    p.position_min = lim.get_vec<kDof>("position_min");
-    p.position_max = lim.get_vec<kDof>("position_max");
-  }
-  if (r.has("armature")) p.armature = r.get_vec<kDof>("armature");
-  if (r.has("payload")) read_fields(r.node().at("payload"), r.where("payload"), p.payload);
-  if (r.has("gravity")) p.gravity = r.get_vec<3>("gravity");
-  if (r.has("friction")) p.friction = read_config(r.node().at("friction"), r.where("friction"), JointFriction{});
-  p.validate(source);
+  read_fields(doc, at, p);
+  p.validate(at);
   return p;
 }
 
@@ -138,32 +108,7 @@ RobotParams load_robot_params(const std::string& path) {
   return robot_params_from_json(read_json_file(path), path);
 }
 
-json to_json(const RobotParams& p) {
-  json dh = {{"d", json::array()}, {"a", json::array()}, {"alpha", json::array()}};
-  json links = json::array();
-  for (const LinkParams& L : p.links) {
-    dh["d"].push_back(L.d);
-    dh["a"].push_back(L.a);
-    dh["alpha"].push_back(L.alpha);
-    links.push_back({{"mass", L.mass}, {"com", vec_json(L.com)}, {"inertia", mat_json(L.inertia)}});
-  }
-  json j = {{"name", p.name},
-          {"provenance", p.provenance},
-          {"dh", dh},
-          {"links", links},
-          {"limits",
-           {{"torque", vec_json(p.torque_limit)},
-            {"velocity", vec_json(p.velocity_limit)},
-            {"position_min", vec_json(p.position_min)},
-            {"position_max", vec_json(p.position_max)}}},
-          {"armature", vec_json(p.armature)},
-          {"payload", to_json_fields(p.payload)},
-          {"gravity", vec_json(p.gravity)}};
-  // written only when set, so the parameter sets of every earlier output stay as they were
-  if (p.friction.any() || p.friction.coulomb_velocity != JointFriction{}.coulomb_velocity)
-    j["friction"] = to_json_fields(p.friction);
-  return j;
-}
+json to_json(const RobotParams& p) { return to_json_fields(p); }
 
 std::string data_dir() {
   namespace fs = std::filesystem;

@@ -55,20 +55,17 @@ std::string mujoco_version() { return mj_versionString(); }
 
 // ---- the compiled model -----------------------------------------------------------------------
 
-MujocoModel::MujocoModel(const RobotParams& params, const MujocoOptions& options,
-                         const std::string& source, const std::string& field)
+MujocoModel::MujocoModel(const RobotParams& params, const MujocoOptions& options, const Where& at)
     : mjcf_(to_mjcf(params, options)), options_(options) {
-  compile(source, field, "parameter set \"" + params.name + "\"");
+  compile(at, "parameter set \"" + params.name + "\"");
 }
 
-MujocoModel::MujocoModel(const std::string& mjcf, const MujocoOptions& options,
-                         const std::string& source)
+MujocoModel::MujocoModel(const std::string& mjcf, const MujocoOptions& options, const std::string& file)
     : mjcf_(mjcf), options_(options) {
-  compile(source, "mjcf", "the MJCF text");
+  compile(Where(file, "mjcf"), "the MJCF text");
 }
 
-void MujocoModel::compile(const std::string& source, const std::string& field,
-                          const std::string& value) {
+void MujocoModel::compile(const Where& at, const std::string& value) {
   install_mujoco_handlers();
   // the text goes to MuJoCo through its virtual file system: nothing is written to disk
   auto vfs = std::make_unique<mjVFS>();
@@ -83,26 +80,26 @@ void MujocoModel::compile(const std::string& source, const std::string& field,
     model_ = mj_loadXML(name, vfs.get(), error, sizeof error);
   } catch (const std::exception& e) {
     mj_deleteVFS(vfs.get());
-    fail(source, field, std::string("MuJoCo rejected the model: ") + e.what(), value);
+    at.fail(std::string("MuJoCo rejected the model: ") + e.what(), value);
   }
   mj_deleteVFS(vfs.get());
   if (!model_) {
     std::string msg = error[0] ? error : "unknown error";
     for (char& c : msg)
       if (c == '\n' || c == '\r') c = ' ';  // one line
-    fail(source, field, "MuJoCo rejected the model: " + msg, value);
+    at.fail("MuJoCo rejected the model: " + msg, value);
   }
   warning_ = error;
   if (model_->nq != kDof || model_->nv != kDof) {
     mj_deleteModel(model_);
     model_ = nullptr;
-    fail(source, field, "MuJoCo's model must have 6 hinge joints", value);
+    at.fail("MuJoCo's model must have 6 hinge joints", value);
   }
   tool_site_ = mj_name2id(model_, mjOBJ_SITE, "tool");
   if (tool_site_ < 0) {
     mj_deleteModel(model_);
     model_ = nullptr;
-    fail(source, field, "MuJoCo's model has no site \"tool\"", value);
+    at.fail("MuJoCo's model has no site \"tool\"", value);
   }
 }
 

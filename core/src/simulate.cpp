@@ -14,30 +14,30 @@ namespace smctune {
 
 using nlohmann::json;
 
-PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source)
+PreparedExperiment::PreparedExperiment(Experiment e, const Where& at)
     : experiment(std::move(e)),
-      plant(experiment.plant.resolve(Where(source, "plant"))),
-      controller_model(experiment.controller_model.resolve(Where(source, "controller_model"))),
-      reference(make_reference(controller_model, experiment.reference, source)),
+      plant(experiment.plant.resolve(at / "plant")),
+      controller_model(experiment.controller_model.resolve(at / "controller_model")),
+      reference(make_reference(controller_model, experiment.reference, at)),
       plant_is_controller_model(to_json(plant.params()) == to_json(controller_model.params())) {
-  prepare_plant_engine(source);
+  prepare_plant_engine(at);
 }
 
-PreparedExperiment::PreparedExperiment(Experiment e, const std::string& source, const Reference& built)
+PreparedExperiment::PreparedExperiment(Experiment e, const Where& at, const Reference& built)
     : experiment(std::move(e)),
-      plant(experiment.plant.resolve(Where(source, "plant"))),
-      controller_model(experiment.controller_model.resolve(Where(source, "controller_model"))),
+      plant(experiment.plant.resolve(at / "plant")),
+      controller_model(experiment.controller_model.resolve(at / "controller_model")),
       reference(built),
       plant_is_controller_model(to_json(plant.params()) == to_json(controller_model.params())) {
-  prepare_plant_engine(source);
+  prepare_plant_engine(at);
 }
 
-void PreparedExperiment::prepare_plant_engine(const std::string& source) {
+void PreparedExperiment::prepare_plant_engine(const Where& at) {
   if (experiment.plant.engine == PlantEngine::mujoco) {
-    check_plant_engine(experiment, Where(source, "plant"));
+    check_plant_engine(experiment, at / "plant");
     MujocoOptions options = experiment.plant.mujoco;
     if (experiment.loop) options.actuator_time_constant = experiment.loop->actuator_time_constant;
-    mujoco = std::make_shared<const MujocoModel>(plant.params(), options, source, "plant");
+    mujoco = std::make_shared<const MujocoModel>(plant.params(), options, at / "plant");
   }
 }
 

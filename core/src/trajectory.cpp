@@ -280,11 +280,10 @@ FilteredSignal filter_signal(const FilterSpec& filter, double dt, const std::vec
   return out;
 }
 
-Reference make_reference(const RobotModel& model, const ReferenceSpec& spec,
-                         const std::string& source) {
-  spec.validate(Where(source, "reference"));
-  const std::string where = source + ": reference: ";
-  const PathSpec path = scaled_path(spec.path, model, Where(source, "reference.path"));  // fitted to the arm
+Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, const Where& at) {
+  spec.validate(at / "reference");
+  const std::string where = at.file() + ": " + (at / "reference").path() + ": ";
+  const PathSpec path = scaled_path(spec.path, model, at / "reference" / "path");  // fitted to the arm
   const Pose T0 = tool_pose(model, spec.q_start);
   const Vec3 centre = path.centre_from_start ? Vec3(T0.translation() + path.centre_offset)
                                              : path.centre;

@@ -9,39 +9,20 @@ namespace smctune {
 
 using nlohmann::json;
 
-void fail(const std::string& source, const std::string& field, const std::string& what,
-          const std::string& value) {
-  throw InputError(source + ": " + field + ": " + what + " (got " + value + ")");
-}
-
 std::string format_value(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
 }
 
-void fail(const std::string& source, const std::string& field, const std::string& what,
-          double value) {
-  fail(source, field, what, format_value(value));
-}
-
-void check_range(const std::string& source, const std::string& field, double value, double lo,
-                 double hi, bool lower_open) {
-  const bool ok = std::isfinite(value) && (lower_open ? value > lo : value >= lo) && value <= hi;
-  if (!ok) {
-    fail(source, field,
-         std::string("must be in ") + (lower_open ? "(" : "[") + format_value(lo) + ", " +
-             format_value(hi) + "]",
-         value);
-  }
-}
-
 void Where::fail(const std::string& what, const std::string& value) const {
-  smctune::fail(file_, field(), what, value);
+  throw InputError(file_ + ": " + field() + ": " + what + " (got " + value + ")");
 }
-void Where::fail(const std::string& what, double value) const { smctune::fail(file_, field(), what, value); }
+void Where::fail(const std::string& what, double value) const { fail(what, format_value(value)); }
+
 void Where::check_range(double value, double lo, double hi, bool lower_open) const {
-  smctune::check_range(file_, field(), value, lo, hi, lower_open);
+  if (!(std::isfinite(value) && (lower_open ? value > lo : value >= lo) && value <= hi))
+    fail(std::string("must be in ") + (lower_open ? "(" : "[") + format_value(lo) + ", " + format_value(hi) + "]", value);
 }
 
 namespace {

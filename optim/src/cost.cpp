@@ -48,21 +48,11 @@ std::string ScenarioSpec::label() const {
 }
 
 void read_value(const json& v, const Where& at, ExperimentField<std::string, std::optional<Experiment>> f) {
-  if (v.is_object()) {
-    f.base = experiment_from_json(v, at.file() + " (" + at.path() + ")");
-    f.name = f.base->name;
-    return;
-  }
-  read_value(v, at, f.name);
-  try {
-    f.base = load_experiment(f.name);
-  } catch (const InputError& e) {
-    at.fail(e.what(), "\"" + f.name + "\"");
-  }
+  read_named_or_inline(v, at, f.name, f.base, experiment_from_json, load_experiment);
 }
 
 json write_value(ExperimentField<const std::string, const std::optional<Experiment>> f) {
-  return f.base ? to_json(*f.base) : json(f.name);
+  return write_named_or_inline(f.name, f.base);
 }
 
 void ScenarioSpec::validate(const Where& at) const {
@@ -156,14 +146,13 @@ json to_json(const CostBreakdown& c) {
 struct ScenarioSet::Prepared {
   std::string label;
   PreparedExperiment px;
-  Prepared(std::string l, Experiment e, const std::string& source)
-      : label(std::move(l)), px(std::move(e), source) {}
-  Prepared(std::string l, Experiment e, const std::string& source, const Reference& built)
-      : label(std::move(l)), px(std::move(e), source, built) {}
+  Prepared(std::string l, Experiment e, const Where& at) : label(std::move(l)), px(std::move(e), at) {}
+  Prepared(std::string l, Experiment e, const Where& at, const Reference& built)
+      : label(std::move(l)), px(std::move(e), at, built) {}
 };
 
 ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeights& weights,
-                         Aggregation aggregation, const std::string& source, int threads)
+                         Aggregation aggregation, const Where& at, int threads)
     : weights_(weights), aggregation_(aggregation),
       threads_(threads > 0 ? threads : omp_get_max_threads()) {
   std::map<std::string, std::size_t> reference_of;  // reference spec + controller model -> first scenario
@@ -176,7 +165,7 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
       try {
         e = load_experiment(s.experiment);
       } catch (const InputError& err) {
-        throw InputError(source + ": scenario " + std::to_string(i) + ": " + err.what());
+        throw InputError(at.file() + ": scenario " + std::to_string(i) + ": " + err.what());
       }
     }
     if (s.disturbance_seed) e.disturbance.seed = *s.disturbance_seed;
@@ -184,23 +173,23 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
     if (s.disturbance) e.disturbance.enabled = *s.disturbance;
     if (s.duration) e.reference.duration = *s.duration;
     if (s.steady_after) e.sim.metrics.steady_after = *s.steady_after;
-    check_steady_window(e, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): " +
-                                             (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment")));
+    const std::string scenario = "scenario " + std::to_string(i) + " (" + s.label() + ")";
+    check_steady_window(e, Where(at.file(), scenario + ": " + (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment")));
     if (s.plant) e.plant = *s.plant;
     if (s.initial_error) e.initial_error = *s.initial_error;
     if (s.loop) {
       e.loop = *s.loop;
-      check_loop_period(*e.loop, e.reference.dt, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): loop"));
+      check_loop_period(*e.loop, e.reference.dt, Where(at.file(), scenario + ": loop"));
     }
-    check_plant_engine(e, Where(source, "scenario " + std::to_string(i) + " (" + s.label() + "): plant"));
+    check_plant_engine(e, Where(at.file(), scenario + ": plant"));
     // scenarios that differ only in the plant (sampled sets) share one reference: built once, copied
     const std::string key = to_json_fields(e.reference).dump() + to_json(e.controller_model).dump();
     const auto same = reference_of.find(key);
     if (same == reference_of.end()) {
-      scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), source + " (" + s.label() + ")"));
+      scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), at.file() + " (" + s.label() + ")"));
       reference_of.emplace(key, scenarios_.size() - 1);
     } else {
-      scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), source + " (" + s.label() + ")",
+      scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), at.file() + " (" + s.label() + ")",
                                                       scenarios_[same->second]->px.reference));
     }
   }

@@ -9,7 +9,6 @@
 
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
 
 namespace smctune {
 namespace {
@@ -102,97 +101,86 @@ GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::
 }
 
 GainsSpace gains_space_from_json(const json& node, const Gains& base, const Where& at, double period) {
-  const std::string& source = at.file();
+  SpaceSpec spec;
+  read_fields(node, at, spec);
+  return resolve_space(spec, base, at, period);
+}
+
+GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period) {
   const LawDescriptor& law = base.law();
-  const JsonReader r(node, at);
-  r.allow_keys({"per_joint", "tune", "bounds"});
-  const std::vector<Parameter> defaults = default_parameters(law, period);
-  auto known = [&](const std::string& name, const std::string& field) -> const GainSpec& {
+  auto known = [&](const std::string& name, const Where& field) -> const GainSpec& {
     if (const int i = law.index(name); i >= 0) return law.gains[static_cast<std::size_t>(i)];
     std::string list;
     for (const GainSpec& g : law.gains) list += (list.empty() ? "" : ", ") + std::string(g.key);
-    fail(source, field, "unknown gain for " + std::string(law.name) + " (valid: " + list + ")", "\"" + name + "\"");
+    field.fail("unknown gain for " + std::string(law.name) + " (valid: " + list + ")", "\"" + name + "\"");
   };
-  auto names = [&](const char* key) {
-    std::vector<std::string> out;
-    const json& a = r.array(key);
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::string f = r.field(key) + "[" + std::to_string(i) + "]";
-      if (!a[i].is_string()) fail(source, f, "must be a gain name", format_json(a[i]));
-      const std::string name = a[i].get<std::string>();
-      known(name, f);
-      if (std::find(out.begin(), out.end(), name) != out.end()) fail(source, f, "is listed twice", "\"" + name + "\"");
-      out.push_back(name);
+  auto check_names = [&](const std::vector<std::string>& names, const Where& field) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      known(names[i], field[i]);
+      if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) != names.begin() + static_cast<std::ptrdiff_t>(i))
+        field[i].fail("is listed twice", "\"" + names[i] + "\"");
     }
-    return out;
   };
-  const std::vector<std::string> per_joint = r.has("per_joint") ? names("per_joint") : std::vector<std::string>{};
+  const std::vector<std::string>& per_joint = spec.per_joint;
+  check_names(per_joint, at / "per_joint");
   for (std::size_t i = 0; i < per_joint.size(); ++i)
-    if (!known(per_joint[i], "").per_joint)
-      fail(source, r.field("per_joint") + "[" + std::to_string(i) + "]",
-           "is one number for all joints and cannot be tuned per joint", "\"" + per_joint[i] + "\"");
+    if (!known(per_joint[i], at).per_joint)
+      (at / "per_joint")[i].fail("is one number for all joints and cannot be tuned per joint", "\"" + per_joint[i] + "\"");
   std::vector<std::string> tune;
-  if (r.has("tune")) {
-    tune = names("tune");
+  if (spec.tune) {
+    tune = *spec.tune;
+    check_names(tune, at / "tune");
   } else {
     for (const GainSpec& g : law.gains)
       if (g.tuned) tune.push_back(g.key);
   }
-  std::vector<Parameter> bounds = defaults;
-  std::vector<std::string> given;  // gains the file gives bounds for, tuned or not
-  if (r.has("bounds")) {
-    const JsonReader b = r.object("bounds");
-    for (const auto& item : b.node().items()) {
-      const GainSpec& d = known(item.key(), b.field(item.key()));
-      given.push_back(d.key);
-      const JsonReader one(item.value(), source, b.field(item.key()));
-      one.allow_keys({"lower", "upper", "scale"});
-      for (Parameter& p : bounds)
-        if (p.name == d.key) {
-          // a bound the job moves loses the default's reason (a recorded job restates the defaults)
-          const double lower = one.get_number("lower", p.lower), upper = one.get_number("upper", p.upper);
-          if (lower != p.lower) p.lower_reason = "set by the job";
-          if (upper != p.upper) p.upper_reason = "set by the job";
-          p.lower = lower;
-          p.upper = upper;
-          if (one.has("scale")) read_value(one.node().at("scale"), one.where("scale"), p.scale);
-        }
-    }
+  std::vector<Parameter> bounds = default_parameters(law, period);
+  for (const auto& [name, given] : spec.bounds) {
+    const GainSpec& d = known(name, at / "bounds" / name);
+    for (Parameter& p : bounds)
+      if (p.name == d.key) {
+        // a bound the job moves loses the default's reason (a recorded job restates the defaults)
+        const double lower = given.lower.value_or(p.lower), upper = given.upper.value_or(p.upper);
+        if (lower != p.lower) p.lower_reason = "set by the job";
+        if (upper != p.upper) p.upper_reason = "set by the job";
+        p.lower = lower;
+        p.upper = upper;
+        p.scale = given.scale.value_or(p.scale);
+      }
   }
   // every check a file can fail, with the file's own field names: the bounds of every gain the
   // file names (a bound on a gain it does not tune is as wrong as on one it does), the start of
   // every tuned gain
-  const std::string bf = r.field("bounds");
   for (const Parameter& p : bounds) {
     const bool tuned = std::find(tune.begin(), tune.end(), p.name) != tune.end();
-    if (!tuned && std::find(given.begin(), given.end(), p.name) == given.end()) continue;
-    const std::string f = bf + "." + p.name;
-    if (!(p.lower < p.upper))
-      fail(source, f + ".lower", "must be below upper (" + format_value(p.upper) + ")", p.lower);
-    if (p.scale == Scale::log && !(p.lower > 0)) fail(source, f + ".lower", "must be > 0 on a log scale", p.lower);
+    if (!tuned && !spec.bounds.count(p.name)) continue;
+    const Where f = at / "bounds" / p.name;
+    if (!(p.lower < p.upper)) (f / "lower").fail("must be below upper (" + format_value(p.upper) + ")", p.lower);
+    if (p.scale == Scale::log && !(p.lower > 0)) (f / "lower").fail("must be > 0 on a log scale", p.lower);
     for (const auto& [which, v] : {std::pair<const char*, double>{"lower", p.lower}, {"upper", p.upper}}) {
       Gains g = base;
       g.set(p.name, v);
       try {
-        g.validate(source);
+        g.validate(at);
       } catch (const InputError&) {
-        fail(source, f + "." + which, "is not a valid value of " + p.name + " (docs/CONTROL.md)", v);
+        (f / which).fail("is not a valid value of " + p.name + " (docs/CONTROL.md)", v);
       }
     }
     if (!tuned) continue;
     const GainSpec& s = known(p.name, f);
     const Vec6& start = base.vec(p.name);
     const bool expand = std::find(per_joint.begin(), per_joint.end(), p.name) != per_joint.end();
+    const Where start_at(at.file(), "start");
     for (int i = 0; i < (s.per_joint ? kDof : 1); ++i) {
       const std::string name = s.per_joint ? p.name + "[" + std::to_string(i) + "]" : p.name;
       if (!(start[i] >= p.lower && start[i] <= p.upper))
-        fail(source, "start", "the start value of " + name + " lies outside " + f + " [" + format_value(p.lower) +
-                                  ", " + format_value(p.upper) + "]",
-             start[i]);
+        start_at.fail("the start value of " + name + " lies outside " + f.path() + " [" + format_value(p.lower) + ", " +
+                          format_value(p.upper) + "]",
+                      start[i]);
       if (s.per_joint && !expand && start[i] != start[0])
-        fail(source, "start", "the start gains of " + p.name + " differ between joints; list " + p.name + " in " +
-                                  r.field("per_joint") + " to tune it per joint",
-             format_values(start));
+        start_at.fail("the start gains of " + p.name + " differ between joints; list " + p.name + " in " +
+                          (at / "per_joint").path() + " to tune it per joint",
+                      format_values(start));
     }
   }
   std::vector<Parameter> params;
@@ -208,21 +196,24 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
       params.push_back(q);
     }
   }
-  if (params.empty()) fail(source, r.field("tune"), "selects no gain to tune", "[]");
-  return GainsSpace(ParameterSpace(params, source), base, per_joint);
+  if (params.empty()) (at / "tune").fail("selects no gain to tune", "[]");
+  return GainsSpace(ParameterSpace(params, at), base, per_joint);
 }
 
-json to_json(const GainsSpace& s) {
-  // the job-file form, so that a recorded job can be run again
-  json tune = json::array(), bounds = json::object();
+SpaceSpec space_spec(const GainsSpace& s) {
+  SpaceSpec spec;
+  spec.per_joint = s.per_joint();
+  spec.tune.emplace();
   for (const Parameter& p : s.space().parameters()) {
     const std::string gain = split_name(p.name).first;
-    if (bounds.contains(gain)) continue;  // the other joints of a per-joint gain
-    tune.push_back(gain);
-    bounds[gain] = {{"lower", p.lower}, {"upper", p.upper}, {"scale", to_string(p.scale)}};
+    if (spec.bounds.count(gain)) continue;  // the other joints of a per-joint gain
+    spec.tune->push_back(gain);
+    spec.bounds[gain] = {p.lower, p.upper, p.scale};
   }
-  return {{"per_joint", s.per_joint()}, {"tune", tune}, {"bounds", bounds}};
+  return spec;
 }
+
+json to_json(const GainsSpace& s) { return to_json_fields(space_spec(s)); }
 
 std::pair<double, double> domain_interval(GainDomain d) {
   constexpr double inf = std::numeric_limits<double>::infinity();

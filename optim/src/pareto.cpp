@@ -9,7 +9,6 @@
 #include "smctune/files.hpp"
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
 #include "smctune/search.hpp"
 
 namespace smctune {
@@ -39,116 +38,93 @@ void EpsilonCheck::validate(const Where& at) const {
     (at / "max_evaluations").fail("must be in [1, " + std::to_string(kMaxEvaluations) + "]", std::to_string(max_evaluations));
 }
 
-ParetoJob pareto_job_from_json(const json& doc, const std::string& source) {
-  const JsonReader r(doc, source);
-  r.allow_keys({"name", "note", "controllers", "spaces", "cost", "objectives", "chattering_measure", "reference",
-                "constraints", "search", "epsilon_check", "threads", "checkpoint_every", "out_dir"});
+ParetoJob resolve_pareto_job(const ParetoSpec& s, const Where& at) {
   ParetoJob j;
-  j.source = source;
-  j.name = r.get_string("name", j.name);
-  check_file_name(j.name, r.where("name"));
+  j.source = at.file();
+  j.name = s.name;
+  check_file_name(j.name, at / "name");
 
   std::vector<const LawDescriptor*> kinds;
-  const json& ctrl = r.array("controllers");
-  if (ctrl.empty() || ctrl.size() > 3) fail(source, "controllers", "must list 1 to 3 controllers", format_json(ctrl));
-  for (std::size_t i = 0; i < ctrl.size(); ++i) {
-    const std::string f = "controllers[" + std::to_string(i) + "]";
-    if (!ctrl[i].is_string()) fail(source, f, "must be a controller name", format_json(ctrl[i]));
-    const LawDescriptor* k = &find_law(ctrl[i].get<std::string>(), Where(source, f));
-    if (std::find(kinds.begin(), kinds.end(), k) != kinds.end())
-      fail(source, f, "is listed twice", format_json(ctrl[i]));
+  const Where controllers = at / "controllers";
+  if (s.controllers.empty() || s.controllers.size() > 3)
+    controllers.fail("must list 1 to 3 controllers", format_json(json(s.controllers)));
+  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+    const LawDescriptor* k = &find_law(s.controllers[i], controllers[i]);
+    if (std::find(kinds.begin(), kinds.end(), k) != kinds.end()) controllers[i].fail("is listed twice", "\"" + s.controllers[i] + "\"");
     kinds.push_back(k);
   }
-  const json no_spaces = json::object();
-  const JsonReader spaces(r.has("spaces") ? r.node().at("spaces") : no_spaces, source, "spaces");
-  for (const auto& item : spaces.node().items()) {
-    bool listed = false;
-    for (const LawDescriptor* k : kinds) listed = listed || item.key() == k->name;
-    if (!listed) fail(source, spaces.field(item.key()), "is not one of the job's controllers", format_json(item.value()));
-  }
+  for (const auto& [name, space] : s.spaces)
+    if (std::find(s.controllers.begin(), s.controllers.end(), name) == s.controllers.end())
+      (at / "spaces" / name).fail("is not one of the job's controllers", format_json(to_json_fields(space)));
 
-  // the scenarios of an optimise job; weights and aggregation mean nothing here
-  const JsonReader cost = r.object("cost");
-  cost.allow_keys({"scenarios", "held_out"});
-  const CostSpec spec = cost_spec_from_json(cost.node(), cost.where());
-  j.scenarios = spec.scenarios;
-  j.held_out = spec.held_out;
+  j.scenarios = s.cost.scenarios;
+  j.held_out = s.cost.held_out;
+  if (j.scenarios.empty()) (at / "cost" / "scenarios").fail("must list at least one scenario", "[]");
   for (const LawDescriptor* k : kinds) {
-    const char* key = k->name;
-    const json space = spaces.has(key) ? spaces.node().at(key) : json::object();
-    j.spaces.push_back(gains_space_from_json(space, paper_gains(*k), spaces.where(key), slowest_period(j.scenarios)));
+    const auto it = s.spaces.find(k->name);
+    j.spaces.push_back(resolve_space(it == s.spaces.end() ? SpaceSpec{} : it->second, paper_gains(*k),
+                                     at / "spaces" / k->name, slowest_period(j.scenarios)));
   }
 
-  if (r.has("objectives")) {
-    const json& a = r.array("objectives");
-    if (a.size() < 2 || a.size() > 3) fail(source, "objectives", "must list 2 or 3 objectives", format_json(a));
-    j.objectives.clear();
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::string f = "objectives[" + std::to_string(i) + "]";
-      if (!a[i].is_string()) fail(source, f, "must be an objective name", format_json(a[i]));
-      const Criterion c = enum_from_string<Criterion>(a[i].get<std::string>(), Where(source, f));
-      if (std::find(j.objectives.begin(), j.objectives.end(), c) != j.objectives.end())
-        fail(source, f, "is listed twice", format_json(a[i]));
-      j.objectives.push_back(c);
-    }
+  if (s.objectives) {
+    const Where objectives = at / "objectives";
+    if (s.objectives->size() < 2 || s.objectives->size() > 3)
+      objectives.fail("must list 2 or 3 objectives", format_json(write_any(*s.objectives)));
+    for (std::size_t i = 0; i < s.objectives->size(); ++i)
+      if (std::find(s.objectives->begin(), s.objectives->begin() + static_cast<std::ptrdiff_t>(i), (*s.objectives)[i]) !=
+          s.objectives->begin() + static_cast<std::ptrdiff_t>(i))
+        objectives[i].fail("is listed twice", std::string("\"") + to_string((*s.objectives)[i]) + "\"");
+    j.objectives = *s.objectives;
   }
-  if (r.has("chattering_measure")) {
-    ChatteringMeasure m{};
-    read_value(r.node().at("chattering_measure"), r.where("chattering_measure"), m);
-    j.chattering_measure = m;
-  }
-  const json no_reference = json::object();
-  const JsonReader ref(r.has("reference") ? r.node().at("reference") : no_reference, source, "reference");
-  ref.allow_keys({"tracking", "chattering", "effort"});
+  j.chattering_measure = s.chattering_measure;
   for (Criterion c : j.objectives) {
-    const double v = ref.get_number(to_string(c), kDefaultReference[static_cast<int>(c)]);
-    check_range(source, ref.field(to_string(c)), v, 0, 1e9, true);
+    const auto it = s.reference.find(to_string(c));
+    const double v = it == s.reference.end() ? kDefaultReference[static_cast<int>(c)] : it->second;
+    (at / "reference" / to_string(c)).check_range(v, 0, 1e9, true);
     j.reference.push_back(v);
   }
-  for (const auto& item : ref.node().items())
-    if (std::find_if(j.objectives.begin(), j.objectives.end(),
-                     [&](Criterion c) { return item.key() == to_string(c); }) == j.objectives.end())
-      fail(source, ref.field(item.key()), "is not one of the job's objectives", format_json(item.value()));
+  for (const auto& [name, v] : s.reference)
+    if (std::find_if(j.objectives.begin(), j.objectives.end(), [&](Criterion c) { return name == to_string(c); }) ==
+        j.objectives.end())
+      (at / "reference" / name).fail("is not one of the job's objectives", v);
 
-  if (r.has("constraints")) j.constraints = read_config(r.node().at("constraints"), r.where("constraints"), j.constraints);
-  if (r.has("search")) j.search = read_config(r.node().at("search"), r.where("search"), j.search);
-  if (r.has("epsilon_check")) j.epsilon = read_config(r.node().at("epsilon_check"), r.where("epsilon_check"), j.epsilon);
-  j.threads = static_cast<int>(r.get_integer_in("threads", j.threads, 0, 1024));
-  j.checkpoint_every = static_cast<long>(r.get_integer_in("checkpoint_every", j.checkpoint_every, 1, 100000));
-  j.out_dir = r.get_string("out_dir", j.out_dir);
-  check_relative_folder(j.out_dir, r.where("out_dir"));
+  j.constraints = s.constraints;
+  j.constraints.validate(at / "constraints");
+  j.search = s.search;
+  j.search.validate(at / "search");
+  j.epsilon = s.epsilon;
+  j.epsilon.validate(at / "epsilon_check");
+  j.threads = s.threads;
+  j.checkpoint_every = s.checkpoint_every;
+  j.out_dir = s.out_dir.value_or(j.out_dir);
+  check_run_options(j.threads, j.checkpoint_every, j.out_dir, at);
   return j;
 }
 
+ParetoJob pareto_job_from_json(const json& doc, const Where& at) {
+  ParetoSpec spec;
+  read_fields(doc, at, spec);
+  return resolve_pareto_job(spec, at);
+}
+
 json to_json(const ParetoJob& j) {
-  json controllers = json::array(), spaces = json::object(), objectives = json::array(), reference = json::object();
-  for (const GainsSpace& s : j.spaces) {
-    controllers.push_back(s.law().name);
-    spaces[s.law().name] = to_json(s);
+  ParetoSpec s;
+  s.name = j.name;
+  for (const GainsSpace& space : j.spaces) {
+    s.controllers.push_back(space.law().name);
+    s.spaces[space.law().name] = space_spec(space);
   }
-  for (std::size_t i = 0; i < j.objectives.size(); ++i) {
-    objectives.push_back(to_string(j.objectives[i]));
-    reference[to_string(j.objectives[i])] = j.reference[i];
-  }
-  CostSpec spec;
-  spec.scenarios = j.scenarios;
-  spec.held_out = j.held_out;
-  json cost = to_json(spec);
-  cost.erase("weights");
-  cost.erase("aggregation");
-  json out = {{"name", j.name},
-          {"controllers", controllers},
-          {"spaces", spaces},
-          {"cost", cost},
-          {"objectives", objectives},
-          {"reference", reference},
-          {"constraints", to_json_fields(j.constraints)},
-          {"search", to_json_fields(j.search)},
-          {"epsilon_check", to_json_fields(j.epsilon)},
-          {"threads", j.threads},
-          {"checkpoint_every", j.checkpoint_every}};
-  if (j.chattering_measure) out["chattering_measure"] = enum_name(*j.chattering_measure);
-  return out;
+  s.cost.scenarios = j.scenarios;
+  s.cost.held_out = j.held_out;
+  s.objectives = j.objectives;
+  for (std::size_t i = 0; i < j.objectives.size(); ++i) s.reference[to_string(j.objectives[i])] = j.reference[i];
+  s.chattering_measure = j.chattering_measure;
+  s.constraints = j.constraints;
+  s.search = j.search;
+  s.epsilon = j.epsilon;
+  s.threads = j.threads;
+  s.checkpoint_every = j.checkpoint_every;
+  return to_json_fields(s);
 }
 
 ParetoPoint pareto_point(const ParetoJob& job, const Eigen::VectorXd& x, CostBreakdown breakdown) {
@@ -229,12 +205,8 @@ void check_unit_rows(const ParetoCheckpoint::Rows& rows, const Where& at) {
 
 json to_json(const ParetoCheckpoint& c) { return to_json_fields(c); }
 
-ParetoCheckpoint pareto_checkpoint_from_json(const json& node, const std::string& source) {
-  ParetoCheckpoint c;
-  const Where at(source, "checkpoint");
-  read_fields(node, at, c, Presence::required);
-  c.validate(at);
-  return c;
+ParetoCheckpoint pareto_checkpoint_from_json(const json& node, const Where& at) {
+  return read_record<ParetoCheckpoint>(node, at);
 }
 
 void ParetoCheckpoint::validate(const Where& at) const {

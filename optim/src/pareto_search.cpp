@@ -13,9 +13,9 @@
 #include <pagmo/population.hpp>
 #include <pagmo/problem.hpp>
 
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/pareto.hpp"
-#include "smctune/provenance.hpp"
 #include "smctune/tuning.hpp"
 
 namespace smctune {
@@ -104,23 +104,25 @@ json metrics_json(const CostBreakdown& b) {
   return runs;
 }
 
-json objectives_json(const ParetoJob& job, const std::vector<double>& o) {
-  json j = json::object();
-  for (std::size_t k = 0; k < job.objectives.size(); ++k) j[to_string(job.objectives[k])] = o[k];
-  return j;
+std::map<std::string, double> objective_values(const ParetoJob& job, const std::vector<double>& o) {
+  std::map<std::string, double> values;
+  for (std::size_t k = 0; k < job.objectives.size(); ++k) values[to_string(job.objectives[k])] = o[k];
+  return values;
 }
 
 }  // namespace
 
-json pareto_point_json(const ParetoJob& job, const GainsSpace& space, const ParetoPoint& p, const CostBreakdown* held) {
-  json j = {{"parameters", parameters_json(space, p.x)},
-            {"gains", to_json(space.apply(p.x))},
-            {"objectives", objectives_json(job, p.objectives)},
-            {"feasible", p.feasible},
-            {"violation", p.violation},
-            {"scenarios", metrics_json(p.scenarios)}};
-  if (held) j["held_out"] = metrics_json(*held);
-  return j;
+ParetoPointRecord pareto_point_record(const ParetoJob& job, const GainsSpace& space, const ParetoPoint& p,
+                                      const CostBreakdown* held) {
+  ParetoPointRecord r;
+  r.parameters = parameter_values(space, p.x);
+  r.gains = space.apply(p.x);
+  r.objectives = objective_values(job, p.objectives);
+  r.feasible = p.feasible;
+  r.violation = p.violation;
+  r.scenarios = metrics_json(p.scenarios);
+  if (held) r.held_out = metrics_json(*held);
+  return r;
 }
 
 namespace {
@@ -247,67 +249,73 @@ std::vector<ParetoPoint> sorted_front(std::vector<ParetoPoint> front) {
 
 }  // namespace
 
-json pareto_result_json(const ParetoJob& job, const std::vector<ControllerFront>& fronts,
-                        const std::vector<ParetoMark>& marks, const std::vector<ParetoPoint>& mark_points) {
+ParetoResult pareto_result(const ParetoJob& job, const std::vector<ControllerFront>& fronts,
+                           const std::vector<ParetoMark>& marks, const std::vector<ParetoPoint>& mark_points) {
   double box = 1;
   for (double r : job.reference) box *= r;
-  json controllers = json::array();
+  ParetoResult out;
   for (std::size_t k = 0; k < fronts.size(); ++k) {
     const ControllerFront& cf = fronts[k];
     const GainsSpace& space = job.spaces[k];
-    json front = json::array();
+    ParetoResult::Controller c;
+    c.controller = space.law().name;
+    c.generations = cf.generations;
+    c.evaluations = cf.evaluations;
     for (std::size_t i = 0; i < cf.front.size(); ++i) {
-      json p = pareto_point_json(job, space, cf.front[i], cf.held_out.empty() ? nullptr : &cf.held_out[i]);
-      p["index"] = static_cast<long>(i);
-      front.push_back(p);
+      c.front.push_back(pareto_point_record(job, space, cf.front[i], cf.held_out.empty() ? nullptr : &cf.held_out[i]));
+      c.front.back().index = static_cast<long>(i);
     }
-    json eps = json::array();
-    const int t = objective_index(job, Criterion::tracking), c = objective_index(job, Criterion::chattering);
+    const int t = objective_index(job, Criterion::tracking), ch = objective_index(job, Criterion::chattering);
     for (const EpsilonResult& e : cf.epsilon) {
-      json one = {{"eps", e.eps}, {"found", e.found}, {"evaluations", e.evaluations}};
+      EpsilonRecord one{e.eps, e.found, e.evaluations, std::nullopt, std::nullopt, std::nullopt};
       if (e.found) {
         // how much better the epsilon optimum tracks than the front does at its chattering
-        const double chat = e.point.objectives[static_cast<std::size_t>(c)];
+        const double chat = e.point.objectives[static_cast<std::size_t>(ch)];
         const double along = front_tracking_at(job, cf.front, chat);
-        one["point"] = pareto_point_json(job, space, e.point, nullptr);
-        one["front_tracking"] = std::isfinite(along) ? json(along) : json("none");
-        one["improvement"] = std::isfinite(along) ? (along - e.point.objectives[static_cast<std::size_t>(t)]) / along : 0.0;
+        one.point = pareto_point_record(job, space, e.point, nullptr);
+        one.front_tracking = std::isfinite(along) ? json(along) : json("none");
+        one.improvement = std::isfinite(along) ? (along - e.point.objectives[static_cast<std::size_t>(t)]) / along : 0.0;
       }
-      eps.push_back(one);
+      c.epsilon.push_back(one);
     }
-    const double hv = hypervolume(cf.front, job.reference);
-    controllers.push_back({{"controller", space.law().name},
-                           {"generations", cf.generations},
-                           {"evaluations", cf.evaluations},
-                           {"front", front},
-                           {"hypervolume", hv},
-                           {"hypervolume_share", hv / box},
-                           {"paper", pareto_point_json(job, space, cf.paper, nullptr)},
-                           {"epsilon", eps}});
+    c.hypervolume = hypervolume(cf.front, job.reference);
+    c.hypervolume_share = c.hypervolume / box;
+    c.paper = pareto_point_record(job, space, cf.paper, nullptr);
+    out.controllers.push_back(std::move(c));
   }
-  json dominance = json::object();
   for (std::size_t a = 0; a < fronts.size(); ++a)
     for (std::size_t b = 0; b < fronts.size(); ++b)
       if (a != b)
-        dominance[job.spaces[a].law().name][job.spaces[b].law().name] =
-            dominated_share(fronts[a].front, fronts[b].front);
-  json jmarks = json::array();
+        out.dominance[job.spaces[a].law().name][job.spaces[b].law().name] = dominated_share(fronts[a].front, fronts[b].front);
   for (std::size_t i = 0; i < marks.size(); ++i)
-    jmarks.push_back({{"label", marks[i].label},
-                      {"gains", to_json(marks[i].gains)},
-                      {"objectives", objectives_json(job, mark_points[i].objectives)},
-                      {"feasible", mark_points[i].feasible},
-                      {"violation", mark_points[i].violation},
-                      {"scenarios", metrics_json(mark_points[i].scenarios)}});
-  json objectives = json::array();
-  for (Criterion o : job.objectives) objectives.push_back(to_string(o));
-  return {{"study", "pareto"},
-          {"job", to_json(job)},
-          {"objectives", objectives},
-          {"reference", job.reference},
-          {"controllers", controllers},
-          {"dominance", dominance},
-          {"marks", jmarks}};
+    out.marks.push_back({marks[i].label, marks[i].gains, objective_values(job, mark_points[i].objectives),
+                         mark_points[i].feasible, mark_points[i].violation, metrics_json(mark_points[i].scenarios)});
+  out.job = to_json(job);
+  out.objectives = job.objectives;
+  out.reference = job.reference;
+  return out;
+}
+
+void ParetoResult::validate(const Where& at) const {
+  if (threads < 1 || threads > 1024) (at / "threads").fail("must be in [1, 1024]", std::to_string(threads));
+  if (!(timings.seconds >= 0)) (at / "timings" / "seconds").fail("must be >= 0", timings.seconds);
+  if (!provenance.is_object()) (at / "provenance").fail("must be an object", format_json(provenance));
+  for (std::size_t k = 0; k < controllers.size(); ++k) {
+    const Controller& c = controllers[k];
+    const Where ck = (at / "controllers")[k];
+    if (c.generations < 0) (ck / "generations").fail("must be >= 0", std::to_string(c.generations));
+    if (c.evaluations < 0) (ck / "evaluations").fail("must be >= 0", std::to_string(c.evaluations));
+    for (std::size_t i = 0; i < c.epsilon.size(); ++i) {
+      const EpsilonRecord& e = c.epsilon[i];
+      if (e.evaluations < 0) ((ck / "epsilon")[i] / "evaluations").fail("must be >= 0", std::to_string(e.evaluations));
+      if (e.found && !e.point) ((ck / "epsilon")[i] / "point").fail("is required", "nothing");
+    }
+  }
+}
+
+void PickedPoint::validate(const Where& at) const {
+  if (index < 0) (at / "index").fail("must be >= 0", std::to_string(index));
+  if (!provenance.is_object()) (at / "provenance").fail("must be an object", format_json(provenance));
 }
 
 namespace {
@@ -442,7 +450,7 @@ MoState mo_search(int dim, int nobj, const MoBatch& batch, const ParetoSearchOpt
   return snapshot();
 }
 
-json run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& marks, ParetoHooks& hooks) {
+ParetoResult run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& marks, ParetoHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
   const ScenarioSet set(job.scenarios, CostWeights{}, Aggregation::mean, job.source, job.threads);
   std::optional<ScenarioSet> held;
@@ -534,10 +542,10 @@ json run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& marks, Pare
   }
   std::vector<ParetoPoint> mark_points;
   for (const ParetoMark& m : marks) mark_points.push_back(point_of(job, set, m.gains, Eigen::VectorXd()));
-  json result = pareto_result_json(job, fronts, marks, mark_points);
-  result["interrupted"] = interrupted;
-  result["threads"] = set.threads();
-  result["timings"] = {{"seconds", now()}};
+  ParetoResult result = pareto_result(job, fronts, marks, mark_points);
+  result.interrupted = interrupted;
+  result.threads = set.threads();
+  result.timings.seconds = now();
   return result;
 }
 

@@ -14,9 +14,9 @@ namespace smctune {
 
 using nlohmann::json;
 
-RobustnessSet robustness_set_from_json(const json& doc, const std::string& source) {
-  RobustnessSet s = read_config(doc, Where(source), RobustnessSet{});
-  s.source = source;
+RobustnessSet robustness_set_from_json(const json& doc, const Where& at) {
+  RobustnessSet s = read_config(doc, at, RobustnessSet{});
+  s.source = at.file();
   return s;
 }
 

@@ -7,20 +7,17 @@
 
 namespace smctune {
 
-ParameterSpace::ParameterSpace(std::vector<Parameter> parameters, const std::string& source)
-    : params_(std::move(parameters)) {
+ParameterSpace::ParameterSpace(std::vector<Parameter> parameters, const Where& at) : params_(std::move(parameters)) {
   std::set<std::string> seen;
   for (std::size_t i = 0; i < params_.size(); ++i) {
     const Parameter& p = params_[i];
-    const std::string f = "parameters[" + std::to_string(i) + "]";
-    if (p.name.empty()) fail(source, f + ".name", "must not be empty", "\"\"");
-    if (!seen.insert(p.name).second) fail(source, f + ".name", "is repeated", "\"" + p.name + "\"");
-    if (!std::isfinite(p.lower)) fail(source, f + ".lower", "must be finite", p.lower);
-    if (!std::isfinite(p.upper)) fail(source, f + ".upper", "must be finite", p.upper);
-    if (!(p.lower < p.upper))
-      fail(source, f + ".lower", "must be below upper (" + std::to_string(p.upper) + ")", p.lower);
-    if (p.scale == Scale::log && !(p.lower > 0))
-      fail(source, f + ".lower", "must be > 0 on a log scale", p.lower);
+    const Where f = (at / "parameters")[i];
+    if (p.name.empty()) (f / "name").fail("must not be empty", "\"\"");
+    if (!seen.insert(p.name).second) (f / "name").fail("is repeated", "\"" + p.name + "\"");
+    if (!std::isfinite(p.lower)) (f / "lower").fail("must be finite", p.lower);
+    if (!std::isfinite(p.upper)) (f / "upper").fail("must be finite", p.upper);
+    if (!(p.lower < p.upper)) (f / "lower").fail("must be below upper (" + std::to_string(p.upper) + ")", p.lower);
+    if (p.scale == Scale::log && !(p.lower > 0)) (f / "lower").fail("must be > 0 on a log scale", p.lower);
   }
 }
 

@@ -4,8 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/provenance.hpp"
 
 namespace smctune {
 
@@ -31,69 +31,60 @@ Spread spread_of(std::vector<double> v) {
 
 namespace {
 
-json spread_json(const std::vector<double>& values, bool ratio) {
+SpreadRecord spread_record(const std::vector<double>& values, bool ratio) {
   const Spread s = spread_of(values);
-  json j = {{"median", s.median}, {"min", s.min}, {"max", s.max}};
-  if (ratio) j["max_over_min"] = s.min > 0 ? s.max / s.min : 0.0;
-  return j;
+  SpreadRecord r{s.median, s.min, s.max, std::nullopt};
+  if (ratio) r.max_over_min = s.min > 0 ? s.max / s.min : 0.0;
+  return r;
 }
 
 }  // namespace
 
-json seed_summary_json(const JobConfig& job, const std::vector<json>& results,
-                       const std::vector<std::string>& files, int threads) {
+SeedSummary seed_summary(const JobConfig& job, const std::vector<TunedResult>& results,
+                         const std::vector<std::string>& files, int threads) {
   if (results.size() != files.size() || results.size() > job.seeds.size())
-    throw std::invalid_argument("seed_summary_json: results, files and seeds disagree");
-  json runs = json::array();
+    throw std::invalid_argument("seed_summary: results, files and seeds disagree");
+  SeedSummary out;
   std::vector<double> costs, held;
   const std::vector<Parameter>& params = job.space.space().parameters();
   std::vector<std::vector<double>> values(params.size());
-  json bounds = json::object();
   std::size_t best = 0;
   bool interrupted = results.size() < job.seeds.size();
   for (std::size_t i = 0; i < results.size(); ++i) {
-    const json& r = results[i];
-    const double cost = r.at("cost").at("after").at("total").get<double>();
-    json run = {{"seed", job.seeds[i]},
-                {"file", files[i]},
-                {"cost", cost},
-                {"tuned_parameters", r.at("tuned_parameters")},
-                {"interrupted", r.at("interrupted")}};
-    interrupted = interrupted || r.at("interrupted").get<bool>();
-    costs.push_back(cost);
-    if (r.contains("held_out")) {
-      const double h = r.at("held_out").at("after").at("total").get<double>();
-      run["held_out_cost"] = h;
-      held.push_back(h);
+    const TunedResult& r = results[i];
+    const Where at(files[i]);
+    SeedSummary::Run run{job.seeds[i], files[i], r.cost_after(at), r.held_out_after(at), r.tuned_parameters, r.interrupted};
+    interrupted = interrupted || r.interrupted;
+    costs.push_back(run.cost);
+    if (run.held_out_cost) held.push_back(*run.held_out_cost);
+    for (std::size_t k = 0; k < params.size(); ++k) {
+      const auto it = r.tuned_parameters.find(params[k].name);
+      if (it == r.tuned_parameters.end()) (at / "tuned_parameters" / params[k].name).fail("is required", "nothing");
+      values[k].push_back(it->second);
     }
-    for (std::size_t k = 0; k < params.size(); ++k)
-      values[k].push_back(r.at("tuned_parameters").at(params[k].name).get<double>());
-    for (const json& b : r.at("on_bounds")) {
-      json& entry = bounds[b.at("parameter").get<std::string>()];
-      if (entry.is_null()) entry = {{"lower", 0}, {"upper", 0}, {"reason_lower", ""}, {"reason_upper", ""}};
-      const std::string side = b.at("bound");
-      entry[side] = entry[side].get<int>() + 1;
-      entry["reason_" + side] = b.at("reason");
+    for (const OnBound& b : r.on_bounds) {
+      SeedSummary::Bounds& entry = out.on_bounds[b.parameter];
+      (b.bound == "lower" ? entry.lower : entry.upper) += 1;
+      (b.bound == "lower" ? entry.reason_lower : entry.reason_upper) = b.reason;
     }
-    if (cost < costs[best]) best = i;
-    runs.push_back(run);
+    if (run.cost < costs[best]) best = i;
+    out.runs.push_back(run);
   }
-  json parameters = json::object();
-  for (std::size_t k = 0; k < params.size(); ++k) parameters[params[k].name] = spread_json(values[k], false);
-  json out = {{"study", "seeds"},
-              {"job", to_json(job)},
-              {"seeds", job.seeds},
-              {"runs", runs},
-              {"complete", !interrupted},
-              {"cost", spread_json(costs, true)},
-              {"parameters", parameters},
-              {"on_bounds", bounds},
-              {"threads", threads}};
-  if (!held.empty()) out["held_out_cost"] = spread_json(held, true);
-  if (!results.empty())
-    out["best"] = {{"seed", job.seeds[best]}, {"file", files[best]}, {"cost", costs[best]},
-                   {"tuned", results[best].at("tuned")}};
+  for (std::size_t k = 0; k < params.size(); ++k) out.parameters[params[k].name] = spread_record(values[k], false);
+  out.job = to_json(job);
+  out.seeds = job.seeds;
+  out.complete = !interrupted;
+  out.cost = spread_record(costs, true);
+  if (!held.empty()) out.held_out_cost = spread_record(held, true);
+  if (!results.empty()) out.best = SeedSummary::Best{job.seeds[best], files[best], costs[best], results[best].tuned};
+  out.threads = threads;
+  out.provenance = result_provenance();
   return out;
+}
+
+void SeedSummary::validate(const Where& at) const {
+  if (threads < 1 || threads > 1024) (at / "threads").fail("must be in [1, 1024]", std::to_string(threads));
+  for (std::size_t i = 0; i < runs.size(); ++i) check_file_name(runs[i].file, (at / "runs")[i] / "file");
 }
 
 }  // namespace smctune

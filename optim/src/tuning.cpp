@@ -10,7 +10,6 @@
 
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
 #include "smctune/provenance.hpp"
 #include "smctune/fields.hpp"
 #include "smctune/ranks.hpp"
@@ -20,87 +19,109 @@ namespace smctune {
 
 using nlohmann::json;
 
-JobConfig job_from_json(const json& doc, const std::string& source) {
-  const JsonReader r(doc, source);
-  r.allow_keys({"name", "controller", "start", "space", "cost", "pipeline", "seeds", "threads",
-                "checkpoint_every", "snap_max_odd", "out_dir", "note"});
-  JobConfig j;
-  j.source = source;
-  j.name = r.get_string("name", j.name);
-  check_file_name(j.name, r.where("name"));
-  const LawDescriptor& law = find_law(r.get_string("controller", "smc-ierl"), r.where("controller"));
-  // start: "paper", a gains file or tuned result, or a gains object written inline
-  Gains start = paper_gains(law);
-  if (r.has("start") && r.node().at("start").is_object()) {
-    start = gains_from_json(r.node().at("start"), source + " (start)");
-  } else if (const std::string name = r.get_string("start", "paper"); name != "paper") {
-    try {
-      const json g = read_json_file(name);
-      start = gains_from_json(g.is_object() && g.contains("tuned") ? g.at("tuned") : g, name);
-    } catch (const InputError& e) {
-      fail(source, "start", std::string("cannot use this gains file: ") + e.what(), "\"" + name + "\"");
-    }
+void check_run_options(int threads, long checkpoint_every, const std::string& out_dir, const Where& at) {
+  if (threads < 0 || threads > 1024) (at / "threads").fail("must be in [0, 1024]", std::to_string(threads));
+  if (checkpoint_every < 1 || checkpoint_every > kMaxEvaluations)
+    (at / "checkpoint_every").fail("must be in [1, " + std::to_string(kMaxEvaluations) + "]", std::to_string(checkpoint_every));
+  check_relative_folder(out_dir, at / "out_dir");
+}
+
+void read_value(const json& v, const Where& at, StartGains& out) {
+  if (v.is_object()) {
+    Gains g;
+    read_value(v, at, g);
+    out.gains = std::move(g);
+  } else {
+    if (!v.is_string()) at.fail("must be \"paper\", a gains file or a gains object", format_json(v));
+    out.file = v.get<std::string>();
+    out.gains.reset();
   }
-  if (&start.law() != &law) fail(source, "start", "gains are for another controller", start.name());
-  j.cost = cost_spec_from_json(r.node().contains("cost") ? r.node().at("cost") : json(), r.where("cost"));
-  j.space = gains_space_from_json(r.has("space") ? r.node().at("space") : json::object(), start, r.where("space"),
-                                  slowest_period(j.cost.scenarios));
-  const json& stages = r.array("pipeline");
-  if (stages.empty()) fail(source, "pipeline", "must list at least one stage", "[]");
-  for (std::size_t i = 0; i < stages.size(); ++i) {
-    const Where at = r.where("pipeline")[i];
-    j.pipeline.push_back(read_config(stages[i], at, StageOptions{}));
-    if (j.pipeline.back().algorithm == Algorithm::ceres && j.cost.aggregation != Aggregation::mean)
-      (at / "algorithm")
+}
+
+json write_value(const StartGains& s) { return s.gains ? write_value(*s.gains) : json(s.file); }
+
+namespace {
+
+Gains start_gains(const StartGains& s, const LawDescriptor& law, const Where& at) {
+  if (s.gains) {
+    s.gains->validate(at);
+    return *s.gains;
+  }
+  if (s.file == "paper") return paper_gains(law);
+  try {
+    const json g = read_json_file(s.file);
+    return gains_from_json(g.is_object() && g.contains("tuned") ? g.at("tuned") : g, s.file);
+  } catch (const InputError& e) {
+    at.fail(std::string("cannot use this gains file: ") + e.what(), "\"" + s.file + "\"");
+  }
+}
+
+}  // namespace
+
+JobConfig resolve_job(const JobSpec& s, const Where& at) {
+  JobConfig j;
+  j.source = at.file();
+  j.name = s.name;
+  check_file_name(j.name, at / "name");
+  const LawDescriptor& law = find_law(s.controller, at / "controller");
+  const Gains start = start_gains(s.start, law, at / "start");
+  if (&start.law() != &law) (at / "start").fail("gains are for another controller", start.name());
+  j.cost = s.cost;
+  j.cost.validate(at / "cost");
+  j.space = resolve_space(s.space, start, at / "space", slowest_period(j.cost.scenarios));
+  if (s.pipeline.empty()) (at / "pipeline").fail("must list at least one stage", "[]");
+  for (std::size_t i = 0; i < s.pipeline.size(); ++i) {
+    const Where stage = (at / "pipeline")[i];
+    s.pipeline[i].validate(stage);
+    if (s.pipeline[i].algorithm == Algorithm::ceres && j.cost.aggregation != Aggregation::mean)
+      (stage / "algorithm")
           .fail("ceres minimises a sum of squares (the mean cost); use an NLopt stage with \"aggregation\": \"" +
                     std::string(to_string(j.cost.aggregation)) + "\"",
                 "\"ceres\"");
   }
-  if (r.has("seeds")) {
-    const json& a = r.array("seeds");
-    if (a.empty() || a.size() > kMaxSeeds)
-      fail(source, "seeds", "must list 1 to " + std::to_string(kMaxSeeds) + " seeds", format_json(a));
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const Where at = r.where("seeds")[i];
-      const std::uint64_t seed = read_unsigned(a[i], at);
-      if (std::find(j.seeds.begin(), j.seeds.end(), seed) != j.seeds.end()) at.fail("is listed twice", std::to_string(seed));
-      j.seeds.push_back(seed);
-    }
+  j.pipeline = s.pipeline;
+  if (s.seeds) {
+    const std::vector<std::uint64_t>& seeds = *s.seeds;
+    if (seeds.empty() || seeds.size() > kMaxSeeds)
+      (at / "seeds").fail("must list 1 to " + std::to_string(kMaxSeeds) + " seeds", format_json(json(seeds)));
+    for (std::size_t i = 0; i < seeds.size(); ++i)
+      if (std::find(seeds.begin(), seeds.begin() + static_cast<std::ptrdiff_t>(i), seeds[i]) != seeds.begin() + static_cast<std::ptrdiff_t>(i))
+        (at / "seeds")[i].fail("is listed twice", std::to_string(seeds[i]));
+    j.seeds = seeds;
   }
-  j.threads = static_cast<int>(r.get_integer_in("threads", j.threads, 0, 1024));  // 0: all cores
-  j.checkpoint_every = static_cast<long>(
-      r.get_integer_in("checkpoint_every", j.checkpoint_every, 1, std::numeric_limits<long>::max()));
-  j.snap_max_odd = static_cast<int>(r.get_integer_in("snap_max_odd", j.snap_max_odd, 3, 199));
-  j.out_dir = r.get_string("out_dir", j.out_dir);
-  check_relative_folder(j.out_dir, r.where("out_dir"));
+  j.threads = s.threads;
+  j.checkpoint_every = s.checkpoint_every;
+  j.out_dir = s.out_dir.value_or(j.out_dir);
+  check_run_options(j.threads, j.checkpoint_every, j.out_dir, at);
+  if (s.snap_max_odd < 3 || s.snap_max_odd > 199) (at / "snap_max_odd").fail("must be in [3, 199]", std::to_string(s.snap_max_odd));
+  j.snap_max_odd = s.snap_max_odd;
   return j;
 }
 
+JobConfig job_from_json(const json& doc, const Where& at) {
+  JobSpec spec;
+  read_fields(doc, at, spec);
+  return resolve_job(spec, at);
+}
+
 json to_json(const JobConfig& j) {
-  json stages = json::array();
-  for (const StageOptions& s : j.pipeline) stages.push_back(to_json_fields(s));
-  json out = {{"name", j.name},
-          {"controller", j.space.law().name},
-          {"start", to_json(j.space.base())},
-          {"space", to_json(j.space)},
-          {"cost", to_json(j.cost)},
-          {"pipeline", stages},
-          {"threads", j.threads},
-          {"checkpoint_every", j.checkpoint_every},
-          {"snap_max_odd", j.snap_max_odd}};
-  if (!j.seeds.empty()) out["seeds"] = j.seeds;
-  return out;
+  JobSpec s;
+  s.name = j.name;
+  s.controller = j.space.law().name;
+  s.start.gains = j.space.base();
+  s.space = space_spec(j.space);
+  s.cost = j.cost;
+  s.pipeline = j.pipeline;
+  if (!j.seeds.empty()) s.seeds = j.seeds;
+  s.threads = j.threads;
+  s.checkpoint_every = j.checkpoint_every;
+  s.snap_max_odd = j.snap_max_odd;
+  return to_json_fields(s);
 }
 
 json to_json(const Checkpoint& c) { return to_json_fields(c); }
 
-Checkpoint checkpoint_from_json(const json& node, const std::string& source) {
-  Checkpoint c;
-  const Where at(source, "checkpoint");
-  read_fields(node, at, c, Presence::required);
-  c.validate(at);
-  return c;
-}
+Checkpoint checkpoint_from_json(const json& node, const Where& at) { return read_record<Checkpoint>(node, at); }
 
 void Checkpoint::validate(const Where& at) const {
   if (stage < 0) (at / "stage").fail("must be >= 0", stage);
@@ -108,26 +129,47 @@ void Checkpoint::validate(const Where& at) const {
     (at / "stage_evaluations").fail("must be in [0, evaluations]", static_cast<double>(stage_evaluations));
   for (Eigen::Index i = 0; i < best_u.size(); ++i)
     if (!(best_u[i] >= 0 && best_u[i] <= 1)) (at / "best_u")[static_cast<std::size_t>(i)].fail("must be in [0, 1]", best_u[i]);
+  for (std::size_t i = 0; i < stages_done.size(); ++i) stages_done[i].validate((at / "stages_done")[i]);
 }
 
-json parameters_json(const GainsSpace& space, const Eigen::VectorXd& x) {
-  json j = json::object();
-  for (int i = 0; i < space.size(); ++i) j[space.space().parameters()[i].name] = x[i];
-  return j;
+std::map<std::string, double> parameter_values(const GainsSpace& space, const Eigen::VectorXd& x) {
+  std::map<std::string, double> values;
+  for (int i = 0; i < space.size(); ++i) values[space.space().parameters()[static_cast<std::size_t>(i)].name] = x[i];
+  return values;
 }
 
-json on_bounds_json(const GainsSpace& space, const Eigen::VectorXd& x) {
-  json list = json::array();
+Eigen::VectorXd parameters_from_values(const std::map<std::string, double>& values, const GainsSpace& space,
+                                       const Where& at) {
+  const std::vector<Parameter>& params = space.space().parameters();
+  for (const auto& [name, v] : values)
+    if (std::none_of(params.begin(), params.end(), [&](const Parameter& p) { return p.name == name; }))
+      (at / name).fail("is not a parameter of the job's space", v);
+  Eigen::VectorXd x(space.size());
+  for (int i = 0; i < space.size(); ++i) {
+    const std::string& name = params[static_cast<std::size_t>(i)].name;
+    const auto it = values.find(name);
+    if (it == values.end()) (at / name).fail("is required", "nothing");
+    x[i] = it->second;
+  }
+  return x;
+}
+
+void StageRecord::validate(const Where& at) const {
+  if (stage < 0) (at / "stage").fail("must be >= 0", stage);
+  if (evaluations < 0 || evaluations > kMaxEvaluations)
+    (at / "evaluations").fail("must be in [0, " + std::to_string(kMaxEvaluations) + "]", std::to_string(evaluations));
+  if (!(seconds >= 0)) (at / "seconds").fail("must be >= 0", seconds);
+}
+
+std::vector<OnBound> on_bounds(const GainsSpace& space, const Eigen::VectorXd& x) {
+  std::vector<OnBound> list;
   const Eigen::VectorXd u = space.space().to_unit(x);
   for (int i = 0; i < space.size(); ++i) {
     const Parameter& p = space.space().parameters()[static_cast<std::size_t>(i)];
     if (u[i] > kOnBound && u[i] < 1 - kOnBound) continue;
     const bool lower = u[i] <= kOnBound;
-    list.push_back({{"parameter", p.name},
-                    {"bound", lower ? "lower" : "upper"},
-                    {"value", x[i]},
-                    {"limit", lower ? p.lower : p.upper},
-                    {"reason", lower ? p.lower_reason : p.upper_reason}});
+    list.push_back({p.name, lower ? "lower" : "upper", x[i], lower ? p.lower : p.upper,
+                    lower ? p.lower_reason : p.upper_reason});
   }
   return list;
 }
@@ -242,15 +284,9 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
     }
     // the best so far after the stage (each stage starts from it, so it is the stage's best
     // unless the stage stopped before evaluating anything); evaluations of every session
-    cp.stages_done.push_back({{"stage", s},
-                              {"algorithm", to_string(opt.algorithm)},
-                              {"evaluations", spent + r.evaluations},
-                              {"seconds", r.seconds},
-                              {"best_cost", cp.best_cost},
-                              {"best_parameters", parameters_json(space, space.space().from_unit(cp.best_u))},
-                              {"termination", r.termination},
-                              {"local_minimum", r.local_minimum},
-                              {"interrupted", r.interrupted}});
+    cp.stages_done.push_back({s, opt.algorithm, spent + r.evaluations, r.seconds, cp.best_cost,
+                              parameter_values(space, space.space().from_unit(cp.best_u)), r.termination,
+                              r.local_minimum, r.interrupted});
     if (r.interrupted) break;
     cp.stage = s + 1;
     cp.stage_evaluations = 0;
@@ -272,41 +308,67 @@ json optimiser_versions() {
           {"ceres", CERES_VERSION_STRING}};
 }
 
-json result_json(const JobConfig& job, const JobOutcome& o, int threads) {
-  json prov = provenance();
-  const json versions = optimiser_versions();
-  prov["libraries"]["nlopt"] = versions.at("nlopt");
-  prov["libraries"]["ceres"] = versions.at("ceres");
-  json out = {{"tuned", to_json(o.tuned)},
-              {"tuned_parameters", parameters_json(job.space, o.best_x)},
-              {"on_bounds", on_bounds_json(job.space, o.best_x)},
-              {"start", to_json(o.start)},
-              {"interrupted", o.interrupted},
-              {"cost", {{"before", to_json(o.before)}, {"after", to_json(o.after)},
-                        {"improvement", o.before.total > 0 ? 1 - o.after.total / o.before.total : 0.0}}},
-              {"job", to_json(job)},
-              {"stages", o.stages},
-              {"evaluations", o.evaluations},
-              {"threads", threads},
-              {"ranks", rank_count()},
-              {"timings", {{"search_seconds", o.search_seconds}, {"total_seconds", o.total_seconds}}},
-              {"provenance", prov}};
+TunedResult tuned_result(const JobConfig& job, const JobOutcome& o, int threads) {
+  TunedResult r;
+  r.tuned = o.tuned;
+  r.start = o.start;
+  r.tuned_parameters = parameter_values(job.space, o.best_x);
+  r.on_bounds = on_bounds(job.space, o.best_x);
+  r.interrupted = o.interrupted;
+  r.cost = {to_json(o.before), to_json(o.after), o.before.total > 0 ? 1 - o.after.total / o.before.total : 0.0};
+  r.job = to_json(job);
+  r.stages = o.stages;
+  r.evaluations = o.evaluations;
+  r.threads = threads;
+  r.ranks = rank_count();
+  r.timings = {o.search_seconds, o.total_seconds};
+  r.provenance = result_provenance();
   // what each sampled scenario drew (the job holds the blocks, which expand to these again)
   const json drawn = sample_draws_json(job.cost.scenarios), drawn_held = sample_draws_json(job.cost.held_out);
-  if (!drawn.empty() || !drawn_held.empty()) out["samples"] = {{"scenarios", drawn}, {"held_out", drawn_held}};
-  if (o.snapped) {
-    out["snapped"] = {{"gains", to_json(*o.snapped)}, {"note", o.snapped_note},
-                      {"cost", o.snapped_cost->total}, {"breakdown", to_json(*o.snapped_cost)}};
-  }
-  if (!job.cost.held_out.empty()) {
-    const double tuned_gap = o.held_out_after.total - o.after.total;
-    out["held_out"] = {{"before", to_json(o.held_out_before)},
-                       {"after", to_json(o.held_out_after)},
-                       {"generalisation_gap", tuned_gap},
-                       {"improvement",
-                        o.held_out_before.total > 0 ? 1 - o.held_out_after.total / o.held_out_before.total : 0.0}};
-  }
-  return out;
+  if (!drawn.empty() || !drawn_held.empty()) r.samples = json{{"scenarios", drawn}, {"held_out", drawn_held}};
+  if (o.snapped) r.snapped = TunedResult::Snapped{*o.snapped, o.snapped_note, o.snapped_cost->total, to_json(*o.snapped_cost)};
+  if (!job.cost.held_out.empty())
+    r.held_out = TunedResult::HeldOut{
+        to_json(o.held_out_before), to_json(o.held_out_after), o.held_out_after.total - o.after.total,
+        o.held_out_before.total > 0 ? 1 - o.held_out_after.total / o.held_out_before.total : 0.0};
+  return r;
+}
+
+namespace {
+
+double total_of(const json& breakdown, const Where& at) {
+  double total = 0;
+  if (!breakdown.is_object() || !breakdown.contains("total")) (at / "total").fail("is required", "nothing");
+  read_value(breakdown.at("total"), at / "total", total);
+  return total;
+}
+
+}  // namespace
+
+double TunedResult::cost_after(const Where& at) const { return total_of(cost.after, at / "cost" / "after"); }
+
+std::optional<double> TunedResult::held_out_after(const Where& at) const {
+  if (!held_out) return std::nullopt;
+  return total_of(held_out->after, at / "held_out" / "after");
+}
+
+json result_provenance() {
+  json prov = provenance();
+  const json versions = optimiser_versions();  // (a temporary's items() would dangle)
+  for (const auto& item : versions.items()) prov["libraries"][item.key()] = item.value();
+  return prov;
+}
+
+json result_json(const JobConfig& job, const JobOutcome& o, int threads) { return to_json_fields(tuned_result(job, o, threads)); }
+
+void TunedResult::validate(const Where& at) const {
+  if (threads < 1 || threads > 1024) (at / "threads").fail("must be in [1, 1024]", std::to_string(threads));
+  if (ranks && *ranks < 1) (at / "ranks").fail("must be >= 1", std::to_string(*ranks));
+  if (!provenance.is_object()) (at / "provenance").fail("must be an object", format_json(provenance));
+  if (!(timings.search_seconds >= 0)) (at / "timings" / "search_seconds").fail("must be >= 0", timings.search_seconds);
+  if (!(timings.total_seconds >= 0)) (at / "timings" / "total_seconds").fail("must be >= 0", timings.total_seconds);
+  for (std::size_t i = 0; i < stages.size(); ++i) stages[i].validate((at / "stages")[i]);
+  if (evaluations < 0) (at / "evaluations").fail("must be >= 0", std::to_string(evaluations));
 }
 
 }  // namespace smctune

@@ -13,7 +13,7 @@
 
 #include "smctune/experiment.hpp"
 #include "smctune/json_io.hpp"
-#include "smctune/json_reader.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/law.hpp"
 #include "smctune/model.hpp"
 #include "smctune/pareto.hpp"
@@ -150,24 +150,18 @@ void robustness_set(const std::uint8_t* d, std::size_t n) {
 // optimise --resume: <name>.checkpoint.json {"job", "checkpoint", "log"} (experiments/optimise.cpp)
 void checkpoint(const std::uint8_t* d, std::size_t n) {
   check_format(d, n, [](const std::string& p) {
-    const json doc = read_json_file(p);
-    const JsonReader cr(doc, p);
-    cr.allow_keys({"job", "checkpoint", "log"});
-    const JobConfig j = job_from_json(cr.object("job").node(), p + " (job)");
-    const Checkpoint c = checkpoint_from_json(cr.object("checkpoint").node(), p);
-    return json{{"job", to_json(j)}, {"checkpoint", to_json(c)}, {"log", cr.get_string("log", "")}};
+    CheckpointFile cp = read_record<CheckpointFile>(read_json_file(p), p);
+    cp.job = to_json(job_from_json(cp.job, Where(p, "job")));
+    return to_json_fields(cp);
   });
 }
 
 // pareto --resume: <name>.checkpoint.json {"job", "checkpoint"} (experiments/pareto.cpp)
 void pareto_checkpoint(const std::uint8_t* d, std::size_t n) {
   check_format(d, n, [](const std::string& p) {
-    const json doc = read_json_file(p);
-    const JsonReader cr(doc, p);
-    cr.allow_keys({"job", "checkpoint"});
-    const ParetoJob j = pareto_job_from_json(cr.object("job").node(), p + " (job)");
-    const ParetoCheckpoint c = pareto_checkpoint_from_json(cr.object("checkpoint").node(), p);
-    return json{{"job", to_json(j)}, {"checkpoint", to_json(c)}};
+    ParetoCheckpointFile cp = read_record<ParetoCheckpointFile>(read_json_file(p), p);
+    cp.job = to_json(pareto_job_from_json(cp.job, Where(p, "job")));
+    return to_json_fields(cp);
   });
 }
 

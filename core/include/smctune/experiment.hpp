@@ -19,6 +19,18 @@ class Where;
 
 /// A model of the arm derived from a shipped or file parameter set (the plant may differ from the
 /// controller's model: another set, a payload, armature, scaled masses).
+/// A parameter set as a field: a shipped name or file (resolved when read), or a set written inline.
+template <class N, class S>
+struct RobotSetField {
+  N& params;
+  S& set;
+};
+/// An override of a per-joint vector: one number (every joint) or 6.
+template <class O>
+struct JointOverride {
+  O& value;
+};
+
 struct ModelSpec {
   std::string params = "paper";     ///< name or file, as resolve_robot_params
   /// The parameter set itself, once resolved: files are read where a file is parsed (the CLI's
@@ -32,14 +44,36 @@ struct ModelSpec {
   /// MuJoCo with `mujoco` (integrator, timestep) (docs/SIMULATION.md "Plant engines").
   PlantEngine engine = PlantEngine::smctune;
   MujocoOptions mujoco;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    using Set = RobotSetField<std::remove_reference_t<decltype((s.params))>, std::remove_reference_t<decltype((s.set))>>;
+    a("params", Set{s.params, s.set});
+    a("mass_scale", s.mass_scale);
+    a("payload", s.payload);
+    if (Archive::kReading || s.armature) a("armature", JointOverride<std::remove_reference_t<decltype((s.armature))>>{s.armature});
+    a("friction", s.friction);
+    const bool mujoco = s.engine == PlantEngine::mujoco;
+    if (Archive::kReading || mujoco) a("engine", s.engine);
+    const char* why = "applies to engine \"mujoco\" only (ours takes simulation.integrator and substeps)";
+    a("integrator", only_if(s.engine == PlantEngine::mujoco, s.mujoco.integrator, why));
+    a("timestep", only_if(s.engine == PlantEngine::mujoco, s.mujoco.timestep, why));
+  }
+  /// mass_scale, the friction and the MuJoCo timestep in range (the set is validated when read).
+  void validate(const Where& at) const;
   RobotParams resolve(const Where& at) const;  ///< the set with the overrides, validated; `at`: this spec
 };
+void read_value(const nlohmann::json& v, const Where& at, RobotSetField<std::string, std::optional<RobotParams>> f);
+nlohmann::json write_value(RobotSetField<const std::string, const std::optional<RobotParams>> f);
+void read_value(const nlohmann::json& v, const Where& at, JointOverride<std::optional<Vec6>> f);
+nlohmann::json write_value(JointOverride<const std::optional<Vec6>> f);
 /// {"params": name, file or an inline parameter set (resolved here), "mass_scale", "payload": {"mass", "com"}, "armature": number or [6], "friction":
 /// {"viscous", "coulomb", "coulomb_velocity"}, "engine": "smctune" | "mujoco", "integrator": "rk4" |
 /// "euler" | "implicit", "timestep": s}, each optional (defaults from `base`; "integrator" and
-/// "timestep" only with engine "mujoco"); unknown keys are errors.
+/// "timestep" only with engine "mujoco"); unknown keys are errors. Written: "params" inline when
+/// resolved, the overrides that are set, the engine keys when the engine is "mujoco".
 ModelSpec model_spec_from_json(const nlohmann::json& node, const Where& at, ModelSpec base = {});
-/// "params" inline when resolved; "friction" when set, the engine keys when the engine is "mujoco".
 nlohmann::json to_json(const ModelSpec& spec);
 /// A plant engine's name, "smctune" or "mujoco": an InputError at `at` for anything else.
 void read_value(const nlohmann::json& v, const Where& at, PlantEngine& out);  ///< "smctune" or "mujoco"
@@ -130,7 +164,7 @@ struct Experiment {
 
 /// Reads an experiment file's document (Experiment::fields, keys optional but "name", defaults
 /// from Experiment{}) and validates it.
-Experiment experiment_from_json(const nlohmann::json& doc, const std::string& source);
+Experiment experiment_from_json(const nlohmann::json& doc, const Where& at);
 /// A file's run must outlast metrics.steady_after, or the steady-state metrics would silently be
 /// whole-run values: an InputError naming `field` otherwise (experiment files, job scenarios).
 void check_steady_window(const Experiment& e, const Where& at);

@@ -17,7 +17,7 @@
 // string, a fixed-size vector (a JSON array of its size), an Eigen::VectorXd (an array of any
 // length), per_joint(v) (one number for all six joints or an array of 6), a 3x3 matrix (three
 // rows), an enum with a name table (enum_names), a struct with its own fields() (a nested object),
-// a std::vector of any of these (a JSON array), a std::map<std::string, T> (a JSON object), a
+// a std::vector or std::array of any of these (a JSON array), a std::map<std::string, T> (a JSON object), a
 // std::variant (below), a JSON value kept as it is, or std::optional of one of these (written only
 // when set, read only when present). A type of another module adds read_value/write_value
 // overloads (ModelSpec, Algorithm), which win over the generic readers. a.required("key", v) is a
@@ -31,6 +31,7 @@
 //   struct Uniform { static constexpr const char* kVariantKey = "distribution", *kTag = "uniform"; ... };
 // {"distribution": "uniform", "min": 0, "max": 1} reads as Uniform. One alternative may be a plain
 // value (a number): a JSON value that is not an object reads as that alternative.
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -81,6 +82,10 @@ template <class T>
 struct IsVector : std::false_type {};
 template <class T, class A>
 struct IsVector<std::vector<T, A>> : std::true_type {};
+template <class T>
+struct IsStdArray : std::false_type {};
+template <class T, std::size_t N>
+struct IsStdArray<std::array<T, N>> : std::true_type {};
 template <class T>
 struct IsStringMap : std::false_type {};
 template <class T, class C, class A>
@@ -187,6 +192,7 @@ nlohmann::json write_any(const T& v);
 /// Reads the fields a struct lists from one JSON object; finish() rejects the keys it did not list.
 class FieldReader {
  public:
+  static constexpr bool kReading = true;  ///< a field list may list a key for reading only (see FieldWriter)
   FieldReader(const nlohmann::json& node, Where where, Presence presence);
   template <class T>
   void operator()(const char* key, T&& value) {
@@ -206,8 +212,11 @@ class FieldReader {
     if (!node_.contains(key)) (where_ / key).fail("is required", "nothing");
     (*this)(key, std::forward<T>(value));
   }
+  /// The fields `fields(sub)` reads from the nested object `key` (a key every file must give when
+  /// `required`).
   template <class F>
-  void group(const char* key, F&& fields) {
+  void group(const char* key, F&& fields, bool required = false) {
+    if (required && !node_.contains(key)) (where_ / key).fail("is required", "nothing");
     if (const nlohmann::json* v = find(key, true)) {
       FieldReader sub(*v, where_ / key, presence_);
       fields(sub);
@@ -229,6 +238,9 @@ class FieldReader {
 /// Writes the fields a struct lists as one JSON object.
 class FieldWriter {
  public:
+  /// `if (Archive::kReading || cond) a("key", v);` writes a key only when `cond` (a value that stays
+  /// out of files while it has its default).
+  static constexpr bool kReading = false;
   template <class T>
   void operator()(const char* key, const T& value) {
     if constexpr (IsOptional<T>::value) {
@@ -244,11 +256,12 @@ class FieldWriter {
     (*this)(key, value);
   }
   template <class F>
-  void group(const char* key, F&& fields) {
+  void group(const char* key, F&& fields, bool = false) {
     FieldWriter sub;
     fields(sub);
     out_[key] = std::move(sub.out_);
   }
+  void allow(const char*) {}  ///< a key only readers see
   nlohmann::json take() { return std::move(out_); }
 
  private:
@@ -374,6 +387,9 @@ void read_any(const nlohmann::json& v, const Where& at, T& out, Presence presenc
     T read(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) read_any(v[i], at[i], read[i], presence);
     out = std::move(read);
+  } else if constexpr (IsStdArray<T>::value) {
+    const nlohmann::json& a = read_array(v, at, std::tuple_size<T>::value);
+    for (std::size_t i = 0; i < out.size(); ++i) read_any(a[i], at[i], out[i], presence);
   } else if constexpr (IsStringMap<T>::value) {
     if (!v.is_object()) at.fail("must be an object", format_json(v));
     T read;
@@ -394,7 +410,7 @@ nlohmann::json write_any(const T& v) {
     return to_json_fields(v);
   } else if constexpr (IsOptional<T>::value) {
     return v ? write_any(*v) : nlohmann::json();
-  } else if constexpr (IsVector<T>::value) {
+  } else if constexpr (IsVector<T>::value || IsStdArray<T>::value) {
     nlohmann::json a = nlohmann::json::array();
     for (const auto& x : v) a.push_back(write_any(x));
     return a;
@@ -409,6 +425,29 @@ nlohmann::json write_any(const T& v) {
   }
 }
 
+/// A value a file gives by name (a shipped name or a file, `load(name)`) or inline (an object,
+/// `read_inline(node, at)`, which names it): the name and the value, whichever way it came.
+template <class T, class ReadInline, class Load>
+void read_named_or_inline(const nlohmann::json& v, const Where& at, std::string& name, std::optional<T>& value,
+                          ReadInline read_inline, Load load) {
+  if (v.is_object()) {
+    value = read_inline(v, at);
+    name = value->name;
+    return;
+  }
+  read_value(v, at, name);
+  try {
+    value = load(name);
+  } catch (const InputError& e) {
+    at.fail(e.what(), "\"" + name + "\"");
+  }
+}
+/// Inline once resolved (a recorded value needs no data files), else the name.
+template <class T>
+nlohmann::json write_named_or_inline(const std::string& name, const std::optional<T>& value) {
+  return value ? write_any(*value) : nlohmann::json(name);
+}
+
 /// A config object of a user file: `base` with the keys of `node` read over it, then validated at
 /// `where` (T::validate(const Where&)).
 template <class T>
@@ -416,6 +455,15 @@ T read_config(const nlohmann::json& node, const Where& where, T base) {
   read_fields(node, where, base);
   base.validate(where);
   return base;
+}
+
+/// A record the toolkit wrote (a checkpoint, a result): every key required, then validated.
+template <class T>
+T read_record(const nlohmann::json& node, const Where& where) {
+  T value;
+  read_fields(node, where, value, Presence::required);
+  value.validate(where);
+  return value;
 }
 
 }  // namespace smctune

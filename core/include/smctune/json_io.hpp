@@ -26,9 +26,9 @@ inline constexpr std::size_t kMaxJsonDepth = 64;
 
 /// Parses JSON text strictly: a syntax error, a number beyond double (1e309), a key repeated in
 /// one object or arrays and objects nested more than kMaxJsonDepth levels is an InputError
-/// "<source>:<line>:<column>: <field>: ..." naming the field (and, for a repeated key, both values;
-/// for nesting, "<source>: <field>: ...").
-nlohmann::json parse_json(const std::string& text, const std::string& source);
+/// "<file>:<line>:<column>: <field>: ..." naming the field (and, for a repeated key, both values;
+/// for nesting, "<file>: <field>: ...").
+nlohmann::json parse_json(const std::string& text, const std::string& file);
 /// Reads (files.hpp: regular files only) and parses a file as parse_json does.
 nlohmann::json read_json_file(const std::string& path);
 /// Serialises a document that is written as output. nlohmann writes NaN and infinities as null;

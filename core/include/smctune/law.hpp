@@ -11,10 +11,9 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "smctune/types.hpp"
+#include "smctune/where.hpp"
 
 namespace smctune {
-
-class Where;
 
 class Controller;
 class RobotModel;
@@ -58,7 +57,7 @@ struct LawDescriptor {
   const char* source;  ///< where the law and its defaults come from (docs/CONTROL.md has more)
   std::vector<GainSpec> gains;
   /// Constraints between gains, after each gain's own domain (may be null). Throws InputError.
-  void (*check)(const Gains& gains, const std::string& source);
+  void (*check)(const Gains& gains, const Where& at);
   /// The controller, bound to the controller's own model (which must outlive it).
   std::unique_ptr<Controller> (*make)(const RobotModel& model, const Gains& gains);
   int index(const std::string& key) const;  ///< -1 if the law has no such gain
@@ -87,8 +86,8 @@ class Gains {
   Vec6& at(int i) { return values_[static_cast<std::size_t>(i)]; }
 
   /// Each gain in its domain, finite, and the law's own cross-checks; InputError naming
-  /// "gains.<key>[<joint>]" and the value.
-  void validate(const std::string& source) const;
+  /// "<at>.gains.<key>[<joint>]" and the value.
+  void validate(const Where& at) const;
   bool operator==(const Gains& o) const { return law_ == o.law_ && values_ == o.values_; }
 
  private:
@@ -98,8 +97,11 @@ class Gains {
 };
 
 /// {"controller": "<law>", "gains": {...}, "note"?}; per-joint gains may be one number or 6,
-/// missing gains take the law's defaults; unknown keys are errors; validated.
-Gains gains_from_json(const nlohmann::json& doc, const std::string& source);
+/// missing gains take the law's defaults; unknown keys are errors. A field of that shape (fields.hpp)
+/// reads and writes through these (types only); gains_from_json also validates.
+void read_value(const nlohmann::json& v, const Where& at, Gains& out);
+nlohmann::json write_value(const Gains& gains);
+Gains gains_from_json(const nlohmann::json& doc, const Where& at);
 nlohmann::json to_json(const Gains& gains);
 /// The defaults of a law (data/gains/<law>.json holds the same numbers).
 Gains paper_gains(const LawDescriptor& law);

@@ -32,7 +32,26 @@ struct LinkParams {
   double mass = 0;                 ///< [kg], > 0
   Vec3 com = Vec3::Zero();         ///< centre of mass in frame i [m]
   Mat3 inertia = Mat3::Zero();     ///< rotational inertia about the CoM, frame i axes [kg m^2], SPD
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: an entry of "links" (the DH values are in "dh")
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("mass", s.mass);
+    a.required("com", s.com);
+    a.required("inertia", s.inertia);
+    a.allow("note");
+  }
 };
+using Links = std::array<LinkParams, kDof>;
+
+/// One DH parameter of every link as a field (fields.hpp): an array of 6 in "dh".
+template <class L>
+struct LinkColumn {
+  L& links;
+  double LinkParams::*member;
+};
+void read_value(const nlohmann::json& v, const Where& at, LinkColumn<Links> column);
+nlohmann::json write_value(LinkColumn<const Links> column);
 
 /// A point-mass tool payload fixed to the flange (frame 6).
 struct Payload {
@@ -76,7 +95,7 @@ inline constexpr double kMaxViscous = 1e4;  ///< viscous friction coefficient [N
 struct RobotParams {
   std::string name;
   std::string provenance;  ///< where the numbers come from
-  std::array<LinkParams, kDof> links;
+  Links links;
   Vec6 armature = Vec6::Zero();  ///< reflected rotor inertia per joint [kg m^2], >= 0
   Payload payload;
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< [m/s^2], base frame
@@ -85,16 +104,40 @@ struct RobotParams {
   Vec6 position_min, position_max;   ///< joint range [rad], min < max
   JointFriction friction;            ///< optional in files, default none
 
-  /// Throws InputError naming `source` (a file name), the field and its value on the first violation.
-  void validate(const std::string& source) const;
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a parameter file (docs/MODEL.md)
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    using Column = LinkColumn<std::remove_reference_t<decltype((s.links))>>;
+    a.required("name", s.name);
+    a.required("provenance", s.provenance);
+    a.group("dh", [&](auto& dh) {
+      dh.required("d", Column{s.links, &LinkParams::d});
+      dh.required("a", Column{s.links, &LinkParams::a});
+      dh.required("alpha", Column{s.links, &LinkParams::alpha});
+    }, true);
+    a.required("links", s.links);
+    a.group("limits", [&](auto& lim) {
+      lim.required("torque", s.torque_limit);
+      lim.required("velocity", s.velocity_limit);
+      lim.required("position_min", s.position_min);
+      lim.required("position_max", s.position_max);
+    }, true);
+    a("armature", s.armature);
+    a("payload", s.payload);
+    a("gravity", s.gravity);
+    // written only when set, so the parameter sets of every earlier output stay as they were
+    if (Archive::kReading || s.friction.any() || s.friction.coulomb_velocity != JointFriction{}.coulomb_velocity)
+      a("friction", s.friction);
+  }
+  /// Throws InputError naming the file, the field below `at` and its value on the first violation.
+  void validate(const Where& at) const;
 };
 
 /// Reads and validates a parameter file (unknown keys are errors).
 RobotParams load_robot_params(const std::string& path);
-/// Same, from an already parsed document; `source` names it in error messages.
-RobotParams robot_params_from_json(const nlohmann::json& doc, const std::string& source);
+/// Same, from an already parsed document at `at`.
+RobotParams robot_params_from_json(const nlohmann::json& doc, const Where& at);
 nlohmann::json to_json(const RobotParams& params);  ///< "friction" only when it is not the default
-class JsonReader;
 /// {"viscous": number or [6], "coulomb": number or [6], "coulomb_velocity": number}, each optional
 /// (default 0, 0, 0.01); ranges are checked by RobotParams::validate.
 

@@ -7,6 +7,8 @@
 #include <memory>
 #include <string>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "smctune/model.hpp"
 #include "smctune/plant.hpp"
 
@@ -39,18 +41,19 @@ std::string to_mjcf(const RobotParams& params, const MujocoOptions& options = {}
 void validate_mujoco_options(const MujocoOptions& options, double period, const Where& at);
 /// "euler" | "rk4" | "implicit"; anything else is an InputError naming `field` and the valid ones.
 MujocoIntegrator mujoco_integrator_from_string(const std::string& text, const Where& at);
+/// The same as a field (fields.hpp), over the generic enum reader (which cannot say "implicitfast").
+void read_value(const nlohmann::json& v, const Where& at, MujocoIntegrator& out);
 
 /// A compiled MuJoCo model of a parameter set: to_mjcf(params, options) through MuJoCo's own XML
 /// compiler (mj_loadXML, from memory). Built once, never changed, shared read-only by threads (each
 /// run makes its own mjData). MuJoCo's errors and warnings never reach stderr or abort the process:
-/// a model MuJoCo rejects is an InputError "<source>: <field>: MuJoCo rejected the model: <its
-/// message> (got parameter set "<name>")".
+/// a model MuJoCo rejects is an InputError "<file>: <path>: MuJoCo rejected the model: <its
+/// message> (got parameter set "<name>")", at `at`.
 class MujocoModel {
  public:
-  MujocoModel(const RobotParams& params, const MujocoOptions& options, const std::string& source,
-              const std::string& field);
-  /// Compiles MJCF text as given (tests); `source` names it in messages.
-  MujocoModel(const std::string& mjcf, const MujocoOptions& options, const std::string& source);
+  MujocoModel(const RobotParams& params, const MujocoOptions& options, const Where& at);
+  /// Compiles MJCF text as given (tests); `file` names it in messages.
+  MujocoModel(const std::string& mjcf, const MujocoOptions& options, const std::string& file);
   ~MujocoModel();
   MujocoModel(const MujocoModel&) = delete;
   MujocoModel& operator=(const MujocoModel&) = delete;
@@ -63,7 +66,7 @@ class MujocoModel {
   const std::string& compiler_warning() const { return warning_; }
 
  private:
-  void compile(const std::string& source, const std::string& field, const std::string& value);
+  void compile(const Where& at, const std::string& value);
   mjModel_* model_ = nullptr;
   std::string mjcf_;
   MujocoOptions options_;

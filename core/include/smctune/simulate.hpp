@@ -44,13 +44,13 @@ struct PreparedExperiment {
   /// The plant compiled by MuJoCo when its engine is "mujoco" (else null): read-only, shared by
   /// every run and thread; each run makes its own mjData.
   std::shared_ptr<const MujocoModel> mujoco;
-  explicit PreparedExperiment(Experiment e, const std::string& source);
+  explicit PreparedExperiment(Experiment e, const Where& at);  ///< `at`: the experiment, for messages
   /// The same with the reference already built by make_reference for the same controller model and
   /// reference spec (scenario sets that vary only the plant share one), copied instead of rebuilt.
-  PreparedExperiment(Experiment e, const std::string& source, const Reference& built);
+  PreparedExperiment(Experiment e, const Where& at, const Reference& built);
 
  private:
-  void prepare_plant_engine(const std::string& source);  ///< the MuJoCo model, for that engine
+  void prepare_plant_engine(const Where& at);  ///< the MuJoCo model, for that engine
 };
 
 /// Runs one closed loop. `trace` receives the samples (cleared first); the run allocates nothing

@@ -150,8 +150,7 @@ struct Reference {
 /// `source`, the time and the joint) if the path leaves the workspace, comes closer to a singularity
 /// than the spec allows, or if the filtered reference breaks a joint position or velocity limit of
 /// `model`.
-Reference make_reference(const RobotModel& model, const ReferenceSpec& spec,
-                         const std::string& source);
+Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, const Where& at);
 
 /// The joint-space filter of make_reference applied to one sampled signal: (w / (s + w))^order,
 /// w = 2 pi cutoff_hz, started at rest at y0 (all derivatives zero), input u[k] at t_k = k dt

@@ -36,17 +36,14 @@ class InputError : public std::runtime_error {
   }
 };
 
-[[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
-                       const std::string& value);
-[[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& what,
-                       double value);
-
 /// Where a value sits in a user file, for messages: the file and the JSON path inside it
 /// ("reference.path.radius", "stages[0].local"; empty for the whole document). Every message it
-/// gives is one line "<file>: <path>: <problem> (got <value>)".
+/// gives is one line "<file>: <path>: <problem> (got <value>)". A file name alone converts to a
+/// Where (the file's top level), so readers take `const Where&` and callers may pass a file name.
 class Where {
  public:
-  explicit Where(std::string file, std::string path = "") : file_(std::move(file)), path_(std::move(path)) {}
+  Where(std::string file, std::string path = "") : file_(std::move(file)), path_(std::move(path)) {}
+  Where(const char* file) : Where(std::string(file)) {}
   Where operator/(const std::string& key) const { return Where(file_, path_.empty() ? key : path_ + "." + key); }
   Where operator[](std::size_t index) const { return Where(file_, path_ + "[" + std::to_string(index) + "]"); }
   const std::string& file() const { return file_; }
@@ -54,15 +51,12 @@ class Where {
   std::string field() const { return path_.empty() ? "(top level)" : path_; }  ///< the path as messages show it
   [[noreturn]] void fail(const std::string& what, const std::string& value) const;
   [[noreturn]] void fail(const std::string& what, double value) const;
-  void check_range(double value, double lo, double hi, bool lower_open = false) const;  ///< as check_range below
+  /// A finite value in [lo, hi], or in (lo, hi] with `lower_open`; else fail() "must be in [lo, hi]".
+  void check_range(double value, double lo, double hi, bool lower_open = false) const;
 
  private:
   std::string file_, path_;
 };
-
-/// A finite value in [lo, hi], or in (lo, hi] with `lower_open`; else fail() "must be in [lo, hi]".
-void check_range(const std::string& source, const std::string& field, double value, double lo,
-                 double hi, bool lower_open = false);
 
 /// A value for messages: 10 significant digits ("0.1", "1e+309").
 std::string format_value(double v);

@@ -36,10 +36,9 @@ class Nftsmc final : public law_detail::ModelBasedController {
   double l1_, l2_;
 };
 
-void check(const Gains& g, const std::string& source) {
+void check(const Gains& g, const Where& at) {
   if (!(g.scalar("lambda1") > g.scalar("lambda2")))
-    fail(source, "gains.lambda1", "must be above lambda2 (" + format_value(g.scalar("lambda2")) + ")",
-         g.scalar("lambda1"));
+    (at / "gains" / "lambda1").fail("must be above lambda2 (" + format_value(g.scalar("lambda2")) + ")", g.scalar("lambda1"));
 }
 
 }  // namespace

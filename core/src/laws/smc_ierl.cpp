@@ -42,10 +42,10 @@ class SmcIerl final : public law_detail::ModelBasedController {
   double r1_, r2_, eps_, h_, log_eps_;
 };
 
-void check(const Gains& g, const std::string& source) {
+void check(const Gains& g, const Where& at) {
   const double h = boundary_h(g);
   if (!std::isfinite(h) || !(h > 0))
-    fail(source, "gains.Delta", "gives a boundary layer h = 1/Delta^(alpha/beta) out of range", g.scalar("Delta"));
+    (at / "gains" / "Delta").fail("gives a boundary layer h = 1/Delta^(alpha/beta) out of range", g.scalar("Delta"));
 }
 
 }  // namespace

@@ -183,7 +183,7 @@ class ScenarioSet {
  public:
   /// `threads` <= 0 means all cores (omp_get_max_threads()).
   ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeights& weights,
-              Aggregation aggregation, const std::string& source, int threads);
+              Aggregation aggregation, const Where& at, int threads);  ///< `at`: the job, for messages
   ~ScenarioSet();
   ScenarioSet(ScenarioSet&&) noexcept;
 

@@ -2,6 +2,8 @@
 // Which gains of a controller are tuned, within which bounds: a ParameterSpace bound to a Gains
 // value that supplies everything not tuned. Names, bounds and their reasons come from the law's
 // descriptor (law.hpp).
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,11 +50,41 @@ std::vector<Parameter> default_parameters(const LawDescriptor& law, double perio
 /// `per_joint`; base gains are the law's defaults.
 GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::string>& per_joint = {});
 
-/// {"per_joint": ["K1", "K2"], "tune": ["mu1", ...] (default: the descriptor's),
-///  "bounds": {"mu1": {"lower": 0.1, "upper": 50, "scale": "log"}, ...}} (each key optional).
+/// A job file's space as written: {"per_joint": ["K1", "K2"], "tune": ["mu1", ...] (default: the
+/// descriptor's), "bounds": {"mu1": {"lower": 0.1, "upper": 50, "scale": "log"}, ...}} (each key
+/// optional). resolve_space checks it against a law and its start gains.
+struct SpaceSpec {
+  struct Bound {
+    std::optional<double> lower, upper;  ///< unset: the default's
+    std::optional<Scale> scale;
+    static constexpr bool kHasFields = true;
+    template <class Self, class Archive>
+    static void fields(Self& s, Archive& a) {
+      a("lower", s.lower);
+      a("upper", s.upper);
+      a("scale", s.scale);
+    }
+  };
+  std::vector<std::string> per_joint;
+  std::optional<std::vector<std::string>> tune;
+  std::map<std::string, Bound> bounds;
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("per_joint", s.per_joint);
+    a("tune", s.tune);
+    a("bounds", s.bounds);
+  }
+};
+/// The space `spec` names for `base`'s law, the gains not tuned and the start taken from `base`, at
+/// a control period of `period` (default_parameters). Every check names its field below `at`.
+GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period = kBoundsPeriod);
+/// read_fields then resolve_space.
 GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const Where& at,
                                  double period = kBoundsPeriod);
-nlohmann::json to_json(const GainsSpace& space);
+/// The spec of a space, in full: every tuned gain, its bounds and scale (a recorded job).
+SpaceSpec space_spec(const GainsSpace& space);
+nlohmann::json to_json(const GainsSpace& space);  ///< to_json_fields(space_spec(space))
 
 /// A ratio of odd integers n/d.
 struct OddRatio {

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "smctune/cost.hpp"
 #include "smctune/gains_space.hpp"
 #include "smctune/names.hpp"
+#include "smctune/tuning.hpp"
 
 namespace smctune {
 
@@ -83,6 +85,52 @@ struct EpsilonCheck {
   void validate(const Where& at) const;
 };
 
+/// A Pareto job file as written (read types only; resolve_pareto_job checks and builds the job). A
+/// recorded job (to_json) names every space, objective and reference in full, and no out_dir or note.
+struct ParetoSpec {
+  /// The scenarios of an optimise job's cost; weights and aggregation mean nothing here.
+  struct Cost {
+    std::vector<ScenarioSpec> scenarios, held_out;
+    static constexpr bool kHasFields = true;
+    template <class Self, class Archive>
+    static void fields(Self& s, Archive& a) {
+      a.required("scenarios", scenario_list(s.scenarios));
+      a("held_out", scenario_list(s.held_out));
+    }
+  };
+  std::string name = "pareto";
+  std::optional<std::string> note;
+  std::vector<std::string> controllers;
+  std::map<std::string, SpaceSpec> spaces;  ///< by controller; a controller not listed: its default space
+  Cost cost;
+  std::optional<std::vector<Criterion>> objectives;
+  std::optional<ChatteringMeasure> chattering_measure;
+  std::map<std::string, double> reference;  ///< by objective name
+  ParetoConstraints constraints;
+  ParetoSearchOptions search;
+  EpsilonCheck epsilon;
+  int threads = 0;
+  long checkpoint_every = 1;
+  std::optional<std::string> out_dir;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("name", s.name);
+    a("note", s.note);
+    a.required("controllers", s.controllers);
+    a("spaces", s.spaces);
+    a.required("cost", s.cost);
+    a("objectives", s.objectives);
+    a("chattering_measure", s.chattering_measure);
+    a("reference", s.reference);
+    a("constraints", s.constraints);
+    a("search", s.search);
+    a("epsilon_check", s.epsilon);
+    run_option_fields(s, a);
+  }
+};
+
 struct ParetoJob {
   std::string source = "pareto job";
   std::string name = "pareto";
@@ -102,8 +150,10 @@ struct ParetoJob {
   long checkpoint_every = 1;    ///< generations between checkpoints, >= 1
   std::string out_dir = "results/pareto";
 };
-/// Strict, like job_from_json (docs/PARETO.md documents every key).
-ParetoJob pareto_job_from_json(const nlohmann::json& doc, const std::string& source);
+/// The job a spec describes, every check naming its field below `at`.
+ParetoJob resolve_pareto_job(const ParetoSpec& spec, const Where& at);
+/// read_fields then resolve_pareto_job; strict, like job_from_json (docs/PARETO.md documents every key).
+ParetoJob pareto_job_from_json(const nlohmann::json& doc, const Where& at);
 nlohmann::json to_json(const ParetoJob& job);
 
 /// One evaluated candidate.
@@ -212,7 +262,21 @@ struct ParetoCheckpoint {
 };
 nlohmann::json to_json(const ParetoCheckpoint& c);
 /// Every key required (a file the toolkit wrote), then validated.
-ParetoCheckpoint pareto_checkpoint_from_json(const nlohmann::json& node, const std::string& source);
+ParetoCheckpoint pareto_checkpoint_from_json(const nlohmann::json& node, const Where& at);
+
+/// A Pareto job's checkpoint file: the job that wrote it (as to_json records it) and where it stands.
+struct ParetoCheckpointFile {
+  nlohmann::json job;
+  ParetoCheckpoint checkpoint;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("job", s.job);
+    a("checkpoint", s.checkpoint);
+  }
+  void validate(const Where& at) const { checkpoint.validate(at / "checkpoint"); }
+};
 struct ParetoHooks {
   std::function<void(const ParetoProgress&)> on_generation;
   std::function<void(const ParetoCheckpoint&)> on_checkpoint;
@@ -250,23 +314,190 @@ struct ControllerFront {
   int generations = 0;
 };
 
+/// One point as a result records it: parameters, gains, objectives (by name), feasibility,
+/// violation, the per-scenario metrics, and the held-out ones when the job has them; a front point
+/// also its index.
+struct ParetoPointRecord {
+  std::map<std::string, double> parameters;
+  Gains gains;
+  std::map<std::string, double> objectives;
+  bool feasible = false;
+  double violation = 0;
+  nlohmann::json scenarios;  ///< per scenario: status, reason, t_end, metrics
+  std::optional<nlohmann::json> held_out;
+  std::optional<long> index;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("parameters", s.parameters);
+    a("gains", s.gains);
+    a("objectives", s.objectives);
+    a("feasible", s.feasible);
+    a("violation", s.violation);
+    a("scenarios", s.scenarios);
+    a("held_out", s.held_out);
+    a("index", s.index);
+  }
+};
+
+/// An epsilon-constraint run as a result records it; a found point also says how much better it
+/// tracks than the front at its chattering (front_tracking: a number, or "none").
+struct EpsilonRecord {
+  double eps = 0;
+  bool found = false;
+  long evaluations = 0;
+  std::optional<ParetoPointRecord> point;
+  std::optional<nlohmann::json> front_tracking;
+  std::optional<double> improvement;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("eps", s.eps);
+    a("found", s.found);
+    a("evaluations", s.evaluations);
+    a("point", s.point);
+    a("front_tracking", s.front_tracking);
+    a("improvement", s.improvement);
+  }
+};
+
+/// A marked gains file as a result records it.
+struct MarkRecord {
+  std::string label;
+  Gains gains;
+  std::map<std::string, double> objectives;
+  bool feasible = false;
+  double violation = 0;
+  nlohmann::json scenarios;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("label", s.label);
+    a("gains", s.gains);
+    a("objectives", s.objectives);
+    a("feasible", s.feasible);
+    a("violation", s.violation);
+    a("scenarios", s.scenarios);
+  }
+};
+
+/// A Pareto result (`<name>.pareto.json`, docs/PARETO.md): per controller its front (sorted by the
+/// first objective), hypervolume and its share of the reference box, paper-gains point, epsilon
+/// runs and search counts; the dominance table (the share of the row's front the column's front
+/// dominates); the marks; whether it was interrupted, threads, timings and provenance.
+struct ParetoResult {
+  struct Controller {
+    std::string controller;
+    int generations = 0;
+    long evaluations = 0;
+    std::vector<ParetoPointRecord> front;
+    double hypervolume = 0, hypervolume_share = 0;
+    ParetoPointRecord paper;
+    std::vector<EpsilonRecord> epsilon;
+
+    static constexpr bool kHasFields = true;
+    template <class Self, class Archive>
+    static void fields(Self& s, Archive& a) {
+      a("controller", s.controller);
+      a("generations", s.generations);
+      a("evaluations", s.evaluations);
+      a("front", s.front);
+      a("hypervolume", s.hypervolume);
+      a("hypervolume_share", s.hypervolume_share);
+      a("paper", s.paper);
+      a("epsilon", s.epsilon);
+    }
+  };
+  struct Timings {
+    double seconds = 0;
+    static constexpr bool kHasFields = true;
+    template <class Self, class Archive>
+    static void fields(Self& s, Archive& a) {
+      a("seconds", s.seconds);
+    }
+  };
+  std::string study = "pareto";
+  nlohmann::json job;  ///< to_json(ParetoJob)
+  std::vector<Criterion> objectives;
+  std::vector<double> reference;
+  std::vector<Controller> controllers;
+  std::map<std::string, std::map<std::string, double>> dominance;
+  std::vector<MarkRecord> marks;
+  bool interrupted = false;
+  int threads = 1;
+  Timings timings;
+  nlohmann::json provenance;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("study", s.study);
+    a("job", s.job);
+    a("objectives", s.objectives);
+    a("reference", s.reference);
+    a("controllers", s.controllers);
+    a("dominance", s.dominance);
+    a("marks", s.marks);
+    a("interrupted", s.interrupted);
+    a("threads", s.threads);
+    a("timings", s.timings);
+    a("provenance", s.provenance);
+  }
+  /// The values that describe the run, for their form: threads in [1, 1024], seconds, counts >= 0.
+  void validate(const Where& at) const;
+};
+
 /// Runs the search for every controller of the job, then the held-out runs of every front point,
-/// the epsilon checks, hypervolumes and the dominance table; returns the result document
-/// (docs/PARETO.md). Stops cleanly between generations when *hooks.stop is set ("interrupted":
-/// true, the fronts found so far kept; the result then has no epsilon runs for unfinished ones).
-nlohmann::json run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& marks, ParetoHooks& hooks);
+/// the epsilon checks, hypervolumes and the dominance table (provenance: the caller's). Stops
+/// cleanly between generations when *hooks.stop is set (interrupted, the fronts found so far kept;
+/// the result then has no epsilon runs for unfinished ones).
+ParetoResult run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& marks, ParetoHooks& hooks);
 
-/// The result document of fronts whose points are evaluated (run_pareto writes it, verify
-/// recomputes it): per controller its front points (gains, parameters, objectives, feasibility,
-/// per-scenario and held-out metrics), hypervolume and its share of the reference box, paper point,
-/// epsilon runs (with how much each improves on the front at its chattering), search counts; the
-/// dominance table; the marks.
-nlohmann::json pareto_result_json(const ParetoJob& job, const std::vector<ControllerFront>& fronts,
-                                  const std::vector<ParetoMark>& marks, const std::vector<ParetoPoint>& mark_points);
+/// The result of fronts whose points are evaluated (run_pareto writes it, verify recomputes it);
+/// interrupted, threads, timings and provenance are the caller's.
+ParetoResult pareto_result(const ParetoJob& job, const std::vector<ControllerFront>& fronts,
+                           const std::vector<ParetoMark>& marks, const std::vector<ParetoPoint>& mark_points);
 
-/// One point as a result records it: parameters, gains, objectives, feasibility, violation, the
-/// per-scenario metrics, and the held-out ones when given.
-nlohmann::json pareto_point_json(const ParetoJob& job, const GainsSpace& space, const ParetoPoint& p,
-                                 const CostBreakdown* held);
+/// One point as a result records it (the held-out runs when given).
+ParetoPointRecord pareto_point_record(const ParetoJob& job, const GainsSpace& space, const ParetoPoint& p,
+                                      const CostBreakdown* held);
+
+/// A point picked from a front (`smctune pick`): its gains, the controller, the point, and the
+/// Pareto job it came from with the result's file name.
+struct PickedPoint {
+  struct From {
+    nlohmann::json job;  ///< the Pareto result's job
+    std::string file;    ///< the result's file name
+    static constexpr bool kHasFields = true;
+    template <class Self, class Archive>
+    static void fields(Self& s, Archive& a) {
+      a("job", s.job);
+      a("file", s.file);
+    }
+  };
+  std::string study = "pick";
+  Gains tuned;
+  std::string controller;
+  long index = 0;
+  ParetoPointRecord point;
+  From pareto;
+  nlohmann::json provenance;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("study", s.study);
+    a("tuned", s.tuned);
+    a("controller", s.controller);
+    a("index", s.index);
+    a("point", s.point);
+    a("pareto", s.pareto);
+    a("provenance", s.provenance);
+  }
+  void validate(const Where& at) const;  ///< index >= 0
+};
 
 }  // namespace smctune

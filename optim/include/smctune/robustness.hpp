@@ -39,7 +39,7 @@ struct RobustnessSet {
   void validate(const Where& at) const;  ///< a file name, at least one scenario, the weights, the resamples
 };
 /// Reads a set file's document (RobustnessSet::fields) and validates it.
-RobustnessSet robustness_set_from_json(const nlohmann::json& doc, const std::string& source);
+RobustnessSet robustness_set_from_json(const nlohmann::json& doc, const Where& at);
 nlohmann::json to_json(const RobustnessSet& set);
 
 /// The 95 % intervals: bootstrap percentiles of the mean, Wilson's score interval of a rate.

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "smctune/names.hpp"
+#include "smctune/where.hpp"
 
 namespace smctune {
 
@@ -28,7 +29,7 @@ struct Parameter {
 class ParameterSpace {
  public:
   ParameterSpace() = default;
-  explicit ParameterSpace(std::vector<Parameter> parameters, const std::string& source = "space");
+  explicit ParameterSpace(std::vector<Parameter> parameters, const Where& at = "space");
 
   int size() const { return static_cast<int>(params_.size()); }
   const std::vector<Parameter>& parameters() const { return params_; }
