@@ -143,6 +143,12 @@ TEST_F(Files, OnlyRegularFilesAreRead) {
   EXPECT_EQ(read_text_file((dir / "a.json").string()), "{}");
 }
 
+TEST_F(Files, AFolderListsItsJsonStemsSortedAndAMissingFolderNone) {
+  for (const char* f : {"ur5e.json", "paper.json", "notes.txt", "ur10.json"}) std::ofstream(dir / f) << "{}";
+  EXPECT_EQ(json_file_stems(dir.string()), (std::vector<std::string>{"paper", "ur10", "ur5e"}));
+  EXPECT_TRUE(json_file_stems((dir / "none").string()).empty());
+}
+
 TEST(FileNames, OnlySafeNamesBecomeFileNames) {
   for (const char* ok : {"circle-uniform", "a", "A.b_c-9", "0x"}) EXPECT_NO_THROW(check_file_name(ok, Where("f", "name")));
   for (const char* bad : {"", "../evil", "/abs", ".hidden", "-dash", "a/b", "a b", "new\nline", "x'y"}) {

@@ -1,5 +1,6 @@
 #include "smctune/files.hpp"
 
+#include <algorithm>
 #include <atomic>
 
 #include <cerrno>
@@ -120,6 +121,15 @@ std::string read_text_file(const std::string& path) {
   os << in.rdbuf();
   if (in.bad()) throw InputError(path + ": read failed");
   return os.str();
+}
+
+std::vector<std::string> json_file_stems(const std::string& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;  // the error_code forms: a folder that cannot be read just lists nothing
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().extension() == ".json") names.push_back(it->path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 void check_file_name(const std::string& name, const Where& at) {
