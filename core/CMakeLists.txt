@@ -19,6 +19,7 @@ add_library(smctune_core
   src/trajectory.cpp
   src/trace.cpp
   src/metrics.cpp
+  src/metric_columns.cpp
   src/law.cpp
   src/laws/ctc.cpp
   src/laws/smc_erl.cpp

@@ -1,12 +1,12 @@
 #include "commands.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -15,6 +15,7 @@
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
+#include "smctune/metric_columns.hpp"
 #include "smctune/mujoco.hpp"
 #include "smctune/provenance.hpp"
 
@@ -222,6 +223,48 @@ int run_simulate(const SimulateArgs& args) {
   return 0;
 }
 
+namespace {
+
+/// The table on stdout: a row per run, the metric columns in their table units.
+std::string compare_table(const std::vector<Run>& runs) {
+  int w = 10;
+  for (const Run& r : runs) w = std::max(w, static_cast<int>(r.experiment.size()));
+  char cell[512];
+  std::snprintf(cell, sizeof cell, "%-*s %-8s %-9s", w, "experiment", "control", "status");
+  std::string table = cell;
+  for (const MetricColumn& c : metric_columns()) {
+    std::snprintf(cell, sizeof cell, " %*s", c.table.width, c.table.header);
+    table += cell;
+  }
+  table += '\n';
+  for (const Run& r : runs) {
+    std::snprintf(cell, sizeof cell, "%-*s %-8s %-9s", w, r.experiment.c_str(), r.gains.name(),
+                  to_string(r.result.status));
+    table += cell;
+    for (const MetricColumn& c : metric_columns()) {
+      std::snprintf(cell, sizeof cell, " %*.*f", c.table.width, c.table.precision, c.table_value(r.result.metrics));
+      table += cell;
+    }
+    table += '\n';
+  }
+  return table;
+}
+
+/// compare.csv: a row per run, the metric columns in their units (6 significant digits).
+std::string compare_csv(const std::vector<Run>& runs) {
+  std::string csv = "experiment,controller,status";
+  for (const MetricColumn& c : metric_columns()) csv += std::string(",") + c.csv;
+  csv += '\n';
+  for (const Run& r : runs) {
+    csv += r.experiment + ',' + r.gains.name() + ',' + to_string(r.result.status);
+    for (const MetricColumn& c : metric_columns()) csv += ',' + fmt("%.6g", c.value(r.result.metrics));
+    csv += '\n';
+  }
+  return csv;
+}
+
+}  // namespace
+
 int run_compare(const CompareArgs& args) {
   // every law, in the registry's order, with its default gains unless a file replaces them
   std::vector<Gains> gains;
@@ -258,39 +301,11 @@ int run_compare(const CompareArgs& args) {
     for (const Gains& g : gains) runs.push_back(run_one(px, g));
 
   // table on stdout, CSV and JSON files
-  std::ostringstream table, csv;
-  csv << "experiment,controller,status,tool_rms_mm,tool_mean_mm,tool_variance_mm2,tool_max_mm,"
-         "tool_steady_rms_mm,convergence_time_s,torque_variation_Nm_per_s,hf_power_share,effort,"
-         "saturation_time_s,sliding_rms\n";
-  int w = 10;
-  for (const Run& r : runs) w = std::max(w, static_cast<int>(r.experiment.size()));
-  char line[512];
-  std::snprintf(line, sizeof line,
-                "%-*s %-8s %-9s %8s %8s %9s %8s %10s %7s %9s %6s %9s %6s %7s\n", w, "experiment",
-                "control", "status", "rms[mm]", "mean[mm]", "var[mm2]", "max[mm]", "steady[mm]",
-                "conv[s]", "TV[Nm/s]", "HF[%]", "effort", "sat[s]", "s_rms");
-  table << line;
   json jruns = json::array();
   std::vector<std::string> failures;
   for (const Run& r : runs) {
-    const Metrics& m = r.result.metrics;
-    const char* status = to_string(r.result.status);
-    if (r.result.status == RunStatus::failed) failures.push_back(r.experiment + " " + r.gains.name() +
-                                                                 ": failed: " + r.result.reason);
-    std::snprintf(line, sizeof line,
-                  "%-*s %-8s %-9s %8.3f %8.3f %9.4f %8.3f %10.4f %7.3f %9.1f %6.2f %9.1f %6.3f %7.4f\n",
-                  w, r.experiment.c_str(), r.gains.name(), status, 1e3 * m.tool_rms,
-                  1e3 * m.tool_mean, 1e6 * m.tool_variance, 1e3 * m.tool_max, 1e3 * m.tool_steady_rms,
-                  m.tool_convergence_time, m.chattering.torque_variation_total, 100 * m.chattering.hf_power_share_total,
-                  m.effort_total, m.saturation_time_any, m.sliding_rms_total);
-    table << line;
-    csv << r.experiment << ',' << r.gains.name() << ',' << status << ','
-        << fmt("%.6g", 1e3 * m.tool_rms) << ',' << fmt("%.6g", 1e3 * m.tool_mean) << ','
-        << fmt("%.6g", 1e6 * m.tool_variance) << ',' << fmt("%.6g", 1e3 * m.tool_max) << ','
-        << fmt("%.6g", 1e3 * m.tool_steady_rms) << ','
-        << fmt("%.6g", m.tool_convergence_time) << ',' << fmt("%.6g", m.chattering.torque_variation_total)
-        << ',' << fmt("%.6g", m.chattering.hf_power_share_total) << ',' << fmt("%.6g", m.effort_total) << ','
-        << fmt("%.6g", m.saturation_time_any) << ',' << fmt("%.6g", m.sliding_rms_total) << '\n';
+    if (r.result.status == RunStatus::failed)
+      failures.push_back(r.experiment + " " + r.gains.name() + ": failed: " + r.result.reason);
     jruns.push_back(run_json(r));
   }
   json exps = json::array();
@@ -314,12 +329,12 @@ int run_compare(const CompareArgs& args) {
     files.add(args.golden_out, dump_json(doc, args.golden_out) + "\n");
   }
   files.add((dir / "compare.json").string(), dump_json(out, (dir / "compare.json").string()) + "\n");
-  files.add((dir / "compare.csv").string(), csv.str());
+  files.add((dir / "compare.csv").string(), compare_csv(runs));
   for (const Run& r : runs)
     files.add((dir / "traces" / (r.experiment + "_" + r.gains.name() + ".csv")).string(),
               trace_csv(r.trace));
   files.commit();
-  std::cout << table.str();
+  std::cout << compare_table(runs);
   if (!failures.empty())
     std::cout << "(the metrics of a failed run cover the samples before it ended)\n";
   for (const std::string& f : failures) std::cout << f << '\n';

@@ -12,6 +12,7 @@
 
 #include "smctune/files.hpp"
 #include "smctune/law.hpp"
+#include "smctune/metric_columns.hpp"
 #include "smctune/trace.hpp"
 
 // The figures are drawn by gnuplot scripts written next to them (<dir>/figures/<name>.gp), so that
@@ -83,15 +84,6 @@ void bar_plot(std::ostringstream& os, X x, Select select, const std::string& col
 
 /// `stats` figure (the paper's Figures 3b,c etc.): one panel per statistic, one bar per controller.
 void stats_figure(std::ostringstream& os, const std::string& experiment) {
-  struct Stat {
-    const char* column;
-    const char* title;
-    const char* ylabel;
-  };
-  const Stat stats[] = {{"tool_rms_mm", "RMS", "RMS tool error [mm]"},
-                        {"tool_mean_mm", "mean", "mean tool error [mm]"},
-                        {"tool_variance_mm2", "variance", "tool error variance [mm^2]"},
-                        {"tool_max_mm", "maximum", "maximum tool error [mm]"}};
   os << "\n# ---- tool error statistics from compare.csv ----\n"
      << "set output " << gq(experiment + "_stats.png") << "\n"
      << "set multiplot layout 2,2 title " << gq(experiment + ": tool-point error statistics")
@@ -107,16 +99,17 @@ void stats_figure(std::ostringstream& os, const std::string& experiment) {
   for (int c = 0; c < law_count(); ++c)
     os << (c ? ", " : "") << gq(law_at(c).title) << ' ' << c + 1;
   os << ")\n";
-  for (const Stat& st : stats) {
-    os << "set title " << gq(st.title) << "\n"
-       << "set ylabel " << gq(st.ylabel) << "\n";
+  for (const MetricColumn& column : metric_columns()) {
+    if (!column.panel.title) continue;
+    os << "set title " << gq(column.panel.title) << "\n"
+       << "set ylabel " << gq(column.panel.ylabel) << "\n";
     bar_plot(
         os, [](int c) { return "(" + std::to_string(c + 1) + ")"; },
         [&](int c) {
           return "strcol(\"experiment\") eq " + gq(experiment) + " && strcol(\"controller\") eq " +
                  gq(law_at(c).name);
         },
-        st.column, "%.4g", false);
+        column.csv, "%.4g", false);
   }
   os << "unset multiplot\n"
      << "set offsets 0, 0, 0, 0\n"

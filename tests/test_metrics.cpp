@@ -6,10 +6,12 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
 #include "smctune/fields.hpp"
+#include "smctune/metric_columns.hpp"
 #include "smctune/metrics.hpp"
 
 using namespace smctune;
@@ -398,4 +400,39 @@ TEST(Metrics, MetricsFromJsonRejectsUnknownAndMissingKeys) {
   json short_vec = doc;
   short_vec["effort"]["per_joint"].erase(0);
   EXPECT_THROW(metrics_from_json(short_vec, Where("golden.json")), InputError);
+}
+
+TEST(MetricColumns, EachColumnIsItsMetricInTheUnitItsNameGives) {
+  Metrics m;
+  m.tool_rms = 0.002;
+  m.tool_mean = 0.001;
+  m.tool_variance = 3e-6;
+  m.tool_max = 0.025;
+  m.tool_steady_rms = 4e-5;
+  m.tool_convergence_time = 0.5;
+  m.chattering.torque_variation_total = 120;
+  m.chattering.hf_power_share_total = 0.25;
+  m.effort_total = 6000;
+  m.saturation_time_any = 0.125;
+  m.sliding_rms_total = 0.03;
+  // name -> value in that unit, and the table's (a share in %)
+  const std::vector<std::tuple<std::string, double, double>> expected = {
+      {"tool_rms_mm", 2, 2},
+      {"tool_mean_mm", 1, 1},
+      {"tool_variance_mm2", 3, 3},
+      {"tool_max_mm", 25, 25},
+      {"tool_steady_rms_mm", 0.04, 0.04},
+      {"convergence_time_s", 0.5, 0.5},
+      {"torque_variation_Nm_per_s", 120, 120},
+      {"hf_power_share", 0.25, 25},
+      {"effort_N2m2s", 6000, 6000},
+      {"saturation_time_s", 0.125, 0.125},
+      {"sliding_rms", 0.03, 0.03}};
+  const std::vector<MetricColumn>& columns = metric_columns();
+  ASSERT_EQ(columns.size(), expected.size());
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    EXPECT_EQ(columns[k].name, std::get<0>(expected[k]));
+    EXPECT_NEAR(columns[k].value(m), std::get<1>(expected[k]), 1e-12) << columns[k].name;
+    EXPECT_NEAR(columns[k].table_value(m), std::get<2>(expected[k]), 1e-12) << columns[k].name;
+  }
 }

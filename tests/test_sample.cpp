@@ -272,6 +272,21 @@ TEST(RobustnessStatistics, PercentilesWilsonAndBootstrapHaveTheirTextbookValues)
   EXPECT_NEAR(half, expected, 0.15 * expected);
 }
 
+TEST(RobustnessStatistics, TheCostComesFirstThenTheMetricColumnsARobustnessStudySummarises) {
+  // the keys of every robustness result and the columns of its runs CSV (older results verify with them)
+  const std::vector<std::string> names = {"cost", "tool_rms_mm", "tool_max_mm", "tool_steady_rms_mm",
+                                          "convergence_time_s", "torque_variation_Nm_per_s", "hf_power_share",
+                                          "effort_N2m2s", "saturation_time_s"};
+  EXPECT_EQ(robustness_metric_names(), names);
+  ScenarioCost run;
+  run.total = 7;
+  run.metrics.tool_rms = 0.002;
+  run.metrics.saturation_time_any = 0.125;
+  EXPECT_EQ(robustness_value(run, 0), 7);
+  EXPECT_EQ(robustness_value(run, 1), 2);
+  EXPECT_EQ(robustness_value(run, 8), 0.125);
+}
+
 TEST(Sample, ABlockTakesALoopProfileThatEveryScenarioRunsAndTheRecordKeeps) {
   json b = block();
   b["count"] = 3;

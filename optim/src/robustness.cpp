@@ -9,6 +9,7 @@
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/fields.hpp"
+#include "smctune/metric_columns.hpp"
 
 namespace smctune {
 
@@ -29,25 +30,32 @@ void RobustnessSet::validate(const Where& at) const {
 
 json to_json(const RobustnessSet& s) { return to_json_fields(s); }
 
+namespace {
+
+/// The columns a robustness study summarises after the cost, in the table's order.
+const std::vector<const MetricColumn*>& robustness_columns() {
+  static const std::vector<const MetricColumn*> columns = [] {
+    std::vector<const MetricColumn*> out;
+    for (const MetricColumn& c : metric_columns())
+      if (c.robustness) out.push_back(&c);
+    return out;
+  }();
+  return columns;
+}
+
+}  // namespace
+
 const std::vector<std::string>& robustness_metric_names() {
-  static const std::vector<std::string> names = {
-      "cost",          "tool_rms_mm",        "tool_max_mm", "tool_steady_rms_mm", "convergence_time_s",
-      "torque_variation_Nm_per_s", "hf_power_share", "effort_N2m2s", "saturation_time_s"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out = {"cost"};
+    for (const MetricColumn* c : robustness_columns()) out.push_back(c->name);
+    return out;
+  }();
   return names;
 }
 
 double robustness_value(const ScenarioCost& c, std::size_t k) {
-  const Metrics& m = c.metrics;
-  const double values[] = {c.total,
-                           1e3 * m.tool_rms,
-                           1e3 * m.tool_max,
-                           1e3 * m.tool_steady_rms,
-                           m.tool_convergence_time,
-                           m.chattering.torque_variation_total,
-                           m.chattering.hf_power_share_total,
-                           m.effort_total,
-                           m.saturation_time_any};
-  return values[k];
+  return k == 0 ? c.total : robustness_columns()[k - 1]->value(c.metrics);
 }
 
 std::vector<double> robustness_values(const CostBreakdown& cost, std::size_t k) {
