@@ -119,18 +119,10 @@ void stats_figure(std::ostringstream& os, const std::string& experiment) {
      << "set style fill empty\n";
 }
 
-std::string experiment_script(const std::string& experiment, const std::vector<int>& present, int desired,
-                              const std::vector<double>& chatter) {
-  std::ostringstream os;
-  os << preamble("Figures of experiment " + experiment + " (cf. the paper's Figures 3-14)",
-                 experiment + ".gp")
-     << "experiment = " << gq(experiment) << "\n";
-  stats_figure(os, experiment);
-  if (present.empty()) return os.str();
-
-  // Read each trace once into datablocks (re-reading the 62-column CSV for every panel would be
-  // several times slower): $P<c>: t, x, z, x_d, z_d, tool error [mm] (every kPathDecimate-th row);
-  // $J<c>: t, q_d1..6, q1..6; $E<c>: t, e1..6; $T<c>: t, tau1..6 (every kDecimate-th row).
+/// Reads each trace once into datablocks (re-reading the 62-column CSV for every panel would be
+/// several times slower): $P<c>: t, x, z, x_d, z_d, tool error [mm] (every kPathDecimate-th row);
+/// $J<c>: t, q_d1..6, q1..6; $E<c>: t, e1..6; $T<c>: t, tau1..6 (every kDecimate-th row).
+void trace_datablocks(std::ostringstream& os, const std::string& experiment, const std::vector<int>& present) {
   os << "\n# ---- read the traces (columns by position, checked against the header row) ----\n";
   for (int c : present) {
     const std::string file = gq(std::string("../traces/") + experiment + "_" + law_at(c).name + ".csv");
@@ -171,68 +163,69 @@ std::string experiment_script(const std::string& experiment, const std::vector<i
   }
   os << "set datafile separator whitespace\n"
      << "set datafile nocolumnheaders\n";
+}
 
-  const std::string d = std::to_string(desired + 1);
-  // Legends are built from keyentry lines, so that they list desired, CTC, SMC-ERL, SMC-IERL in
-  // that order whatever order the curves are drawn in; the curves themselves are untitled.
-  const std::string sep = ", \\\n     ";
-  auto legend = [&](bool with_desired) {  // ends with `sep`
+/// One legend for a whole multiplot, in one row between the title and the panels.
+constexpr const char* kTopKey =
+    "set key at screen 0.5,0.935 center center horizontal maxrows 1 maxcols 8 samplen 3 box opaque";
+
+/// The curves of the trace figures of one experiment: a law's from its datablocks (the laws with a
+/// trace, `present`), the desired one from the datablocks of law `desired`.
+struct Curves {
+  std::vector<int> present;
+  std::string d;  ///< the desired law's datablock number
+
+  /// Legends are built from keyentry lines, so that they list desired, CTC, SMC-ERL, SMC-IERL in
+  /// that order whatever order the curves are drawn in; the curves themselves are untitled.
+  /// Ends with `kSep`.
+  std::string legend(bool with_desired) const {
     std::string s;
-    if (with_desired) s += "keyentry with lines dt 2 lw 2 lc rgb 'black' title 'desired'" + sep;
+    if (with_desired) s += std::string("keyentry with lines dt 2 lw 2 lc rgb 'black' title 'desired'") + kSep;
     for (int c : present)
-      s += "keyentry with lines lw 2 lc rgb " + gq(law_at(c).colour) + " title " +
-           gq(law_at(c).title) + sep;
+      s += "keyentry with lines lw 2 lc rgb " + gq(law_at(c).colour) + " title " + gq(law_at(c).title) + kSep;
     return s;
-  };
-  auto curve = [&](int c, const std::string& block, const std::string& using_spec) {
-    return "$" + block + std::to_string(c + 1) + " using " + using_spec +
-           " with lines lw 1.5 lc rgb " + gq(law_at(c).colour) + " notitle";
-  };
-  // the desired curve is drawn last, dashed, so that it stays visible on top of good tracking
-  auto desired_curve = [&](const std::string& block, const std::string& using_spec) {
+  }
+  std::string curve(int c, const std::string& block, const std::string& using_spec) const {
+    return "$" + block + std::to_string(c + 1) + " using " + using_spec + " with lines lw 1.5 lc rgb " +
+           gq(law_at(c).colour) + " notitle";
+  }
+  /// The desired curve is drawn last, dashed, so that it stays visible on top of good tracking.
+  std::string desired_curve(const std::string& block, const std::string& using_spec) const {
     return "$" + block + d + " using " + using_spec + " with lines dt 2 lw 2 lc rgb 'black' notitle";
-  };
-  // one legend for a whole multiplot, in one row between the title and the panels
-  const std::string top_key =
-      "set key at screen 0.5,0.935 center center horizontal maxrows 1 maxcols 8 samplen 3 "
-      "box opaque";
-  // 2 x 3 panels with aligned axes (margins at fixed screen positions), joint j = 1..6
-  os << "\n# 2 x 3 panel geometry (screen coordinates)\n"
-     << "px0 = 0.065; px1 = 0.985; pgx = 0.075; py0 = 0.07; py1 = 0.875; pgy = 0.11\n"
-     << "pw = (px1 - px0 - 2*pgx) / 3.0; ph = (py1 - py0 - pgy) / 2.0\n";
-  const std::string panel_margins =
-      "set lmargin at screen px0 + ((j-1)%3)*(pw+pgx); set rmargin at screen px0 + ((j-1)%3)*(pw+pgx) + pw; "
-      "set tmargin at screen py1 - ((j-1)/3)*(ph+pgy); set bmargin at screen py1 - ((j-1)/3)*(ph+pgy) - ph";
-  // the legend of a multiplot: an empty full-page plot that only draws the key (a key of one
-  // panel would be wrapped to the panel's width)
-  auto figure_legend = [&](bool with_desired) {
-    std::string s = "set lmargin at screen 0; set rmargin at screen 1; set tmargin at screen 1; "
-                    "set bmargin at screen 0\n"
-                    "unset border; unset tics; unset grid; unset title; unset xlabel; unset ylabel\n"
-                    "set xrange [0:1]; set yrange [0:1]\n" +
-                    top_key + "\nplot " + legend(with_desired);
+  }
+  /// The legend of a multiplot: an empty full-page plot that only draws the key (a key of one
+  /// panel would be wrapped to the panel's width).
+  std::string figure_legend(bool with_desired) const {
+    std::string s = std::string("set lmargin at screen 0; set rmargin at screen 1; set tmargin at screen 1; "
+                                "set bmargin at screen 0\n"
+                                "unset border; unset tics; unset grid; unset title; unset xlabel; unset ylabel\n"
+                                "set xrange [0:1]; set yrange [0:1]\n") +
+                    kTopKey + "\nplot " + legend(with_desired);
     // (a plot of keyentries alone trips an assertion in gnuplot 5.4: add an empty curve)
     return s + "NaN notitle\nunset key; set border; set tics; set grid; set autoscale\n"
                "unset lmargin; unset rmargin; unset tmargin; unset bmargin\n";
-  };
+  }
+  static constexpr const char* kSep = ", \\\n     ";
+};
 
-  // 1. tool path in the x-z plane: the whole run to scale, and the first second (the transient
-  //    from the initial joint error onto the path) enlarged
+/// `path` figure: the tool path in the x-z plane, the whole run to scale, and the first second (the
+/// transient from the initial joint error onto the path) enlarged.
+void path_figure(std::ostringstream& os, const std::string& experiment, const Curves& curves) {
   os << "\n# ---- tool path in the x-z plane ----\n"
      << "set output " << gq(experiment + "_path.png") << "\n"
      << "set multiplot title " << gq(experiment + ": tool path in the x-z plane")
      << " noenhanced font ',14'\n"
      << "set xlabel 'x [mm]'\n"
      << "set ylabel 'z [mm]'\n"
-     << top_key << "\n"
+     << kTopKey << "\n"
      << "set origin 0,0\n"
      << "set size 0.56,0.9\n"
      << "set size ratio -1\n"
      << "set title 'whole run (to scale)'\n"
-     << "plot " << legend(true)
+     << "plot " << curves.legend(true)
      << "keyentry with points pt 7 ps 1.5 lc rgb 'black' title 'start'";
-  for (int c : present) os << ", \\\n     " << curve(c, "P", "2:3");
-  os << ", \\\n     " << desired_curve("P", "4:5") << ", \\\n     $P" << d
+  for (int c : curves.present) os << ", \\\n     " << curves.curve(c, "P", "2:3");
+  os << ", \\\n     " << curves.desired_curve("P", "4:5") << ", \\\n     $P" << curves.d
      << " every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb 'black' notitle\n"
      << "unset key\n"
      << "set origin 0.56,0\n"
@@ -240,15 +233,17 @@ std::string experiment_script(const std::string& experiment, const std::vector<i
      << "set size noratio\n"
      << "set title 'first second, t <= 1 s (not to scale)'\n"
      << "plot ";
-  for (int c : present) os << curve(c, "P", "($1 <= 1 ? $2 : NaN):3") << ", \\\n     ";
-  os << desired_curve("P", "($1 <= 1 ? $4 : NaN):5") << ", \\\n     $P" << d
+  for (int c : curves.present) os << curves.curve(c, "P", "($1 <= 1 ? $2 : NaN):3") << ", \\\n     ";
+  os << curves.desired_curve("P", "($1 <= 1 ? $4 : NaN):5") << ", \\\n     $P" << curves.d
      << " every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb 'black' notitle\n"
      << "unset multiplot\n"
      << "set origin 0,0\n"
      << "set size 1,1\n"
      << "set size noratio\n";
+}
 
-  // 2. tool error vs time, log scale
+/// `tool_error` figure: the tool-point error against time, log scale.
+void tool_error_figure(std::ostringstream& os, const std::string& experiment, const Curves& curves) {
   os << "\n# ---- tool error vs time ----\n"
      << "set output " << gq(experiment + "_tool_error.png") << "\n"
      << "set title " << gq(experiment + ": tool-point error ||p_d - p||")
@@ -258,50 +253,81 @@ std::string experiment_script(const std::string& experiment, const std::vector<i
      << "set logscale y\n"
      << "set format y '10^{%T}'\n"
      << "set key top right box opaque\n"
-     << "plot " << legend(false);
-  for (std::size_t k = 0; k < present.size(); ++k)
-    os << (k ? ", \\\n     " : "") << curve(present[k], "P", "1:($6 > 0 ? $6 : NaN)");
+     << "plot " << curves.legend(false);
+  for (std::size_t i = 0; i < curves.present.size(); ++i)
+    os << (i ? ", \\\n     " : "") << curves.curve(curves.present[i], "P", "1:($6 > 0 ? $6 : NaN)");
   os << "\n"
      << "unset logscale y\n"
      << "set format y '% h'\n";
+}
 
-  // 3.-5. per-joint multiplots
-  struct JointFigure {
-    const char* kind;
-    const char* what;
-    const char* block;
-    const char* ylabel;  // sprintf format with the joint number
-    int first_column;    // column of joint 1 in the datablock
-    bool desired;        // also draw q_d (column 1 + j of $J)
-  };
-  const JointFigure joint_figures[] = {
-      {"joints", "joint positions, desired and actual", "J", "q_%d [rad]", 8, true},
-      {"errors", "joint tracking errors e = q_d - q", "E", "e_%d [rad]", 2, false},
-      {"torques", "joint torques", "T", "{/Symbol t}_%d [N m]", 2, false}};
-  for (const JointFigure& f : joint_figures) {
-    // draw the most chattering torques first, so that they do not hide the others
-    std::vector<int> order = present;
-    if (std::string(f.kind) == "torques")
-      std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return chatter[a] > chatter[b]; });
-    os << "\n# ---- " << f.what << " ----\n"
-       << "set output " << gq(experiment + "_" + f.kind + ".png") << "\n"
-       << "set multiplot title " << gq(experiment + ": " + f.what) << " noenhanced font ',14'\n"
-       << "unset key\n"
-       << "set xlabel 't [s]'\n"
-       << "do for [j=1:6] {\n"
-       << "  " << panel_margins << "\n"
-       << "  set title sprintf('joint %d', j) font ',12'\n"
-       << "  set ylabel sprintf('" << f.ylabel << "', j)\n"
-       << "  plot ";
-    for (std::size_t k = 0; k < order.size(); ++k)
-      os << (k ? ", \\\n       " : "")
-         << curve(order[k], f.block, "1:" + std::to_string(f.first_column - 1) + "+j");
-    if (f.desired) os << ", \\\n       " << desired_curve("J", "1:1+j");
-    os << "\n"
-       << "}\n"
-       << figure_legend(f.desired)
-       << "unset multiplot\n";
-  }
+/// A per-joint figure: 2 x 3 panels, joint j = 1..6, a curve per law from one datablock.
+struct JointFigure {
+  const char* kind;
+  const char* what;
+  const char* block;
+  const char* ylabel;  // sprintf format with the joint number
+  int first_column;    // column of joint 1 in the datablock
+  bool desired;        // also draw q_d (column 1 + j of $J)
+};
+constexpr JointFigure kJointFigures[] = {
+    {"joints", "joint positions, desired and actual", "J", "q_%d [rad]", 8, true},
+    {"errors", "joint tracking errors e = q_d - q", "E", "e_%d [rad]", 2, false},
+    {"torques", "joint torques", "T", "{/Symbol t}_%d [N m]", 2, false}};
+
+/// The panels' geometry (margins at fixed screen positions, so that the axes align), written once
+/// per script before the figures that use it.
+void joint_panel_geometry(std::ostringstream& os) {
+  os << "\n# 2 x 3 panel geometry (screen coordinates)\n"
+     << "px0 = 0.065; px1 = 0.985; pgx = 0.075; py0 = 0.07; py1 = 0.875; pgy = 0.11\n"
+     << "pw = (px1 - px0 - 2*pgx) / 3.0; ph = (py1 - py0 - pgy) / 2.0\n";
+}
+
+/// `joints`, `errors` and `torques` figures; the torques of the most chattering laws (`chatter`:
+/// each law's total torque variation) are drawn first, so that they do not hide the others.
+void joint_figure(std::ostringstream& os, const std::string& experiment, const Curves& curves, const JointFigure& f,
+                  const std::vector<double>& chatter) {
+  const char* panel_margins =
+      "set lmargin at screen px0 + ((j-1)%3)*(pw+pgx); set rmargin at screen px0 + ((j-1)%3)*(pw+pgx) + pw; "
+      "set tmargin at screen py1 - ((j-1)/3)*(ph+pgy); set bmargin at screen py1 - ((j-1)/3)*(ph+pgy) - ph";
+  std::vector<int> order = curves.present;
+  if (std::string(f.kind) == "torques")
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return chatter[a] > chatter[b]; });
+  os << "\n# ---- " << f.what << " ----\n"
+     << "set output " << gq(experiment + "_" + f.kind + ".png") << "\n"
+     << "set multiplot title " << gq(experiment + ": " + f.what) << " noenhanced font ',14'\n"
+     << "unset key\n"
+     << "set xlabel 't [s]'\n"
+     << "do for [j=1:6] {\n"
+     << "  " << panel_margins << "\n"
+     << "  set title sprintf('joint %d', j) font ',12'\n"
+     << "  set ylabel sprintf('" << f.ylabel << "', j)\n"
+     << "  plot ";
+  for (std::size_t i = 0; i < order.size(); ++i)
+    os << (i ? ", \\\n       " : "") << curves.curve(order[i], f.block, "1:" + std::to_string(f.first_column - 1) + "+j");
+  if (f.desired) os << ", \\\n       " << curves.desired_curve("J", "1:1+j");
+  os << "\n"
+     << "}\n"
+     << curves.figure_legend(f.desired)
+     << "unset multiplot\n";
+}
+
+/// The script of one experiment's figures, in the order of kFigureKinds: the statistics from
+/// compare.csv, then (if any law has a trace) the trace figures.
+std::string experiment_script(const std::string& experiment, const std::vector<int>& present, int desired,
+                              const std::vector<double>& chatter) {
+  std::ostringstream os;
+  os << preamble("Figures of experiment " + experiment + " (cf. the paper's Figures 3-14)",
+                 experiment + ".gp")
+     << "experiment = " << gq(experiment) << "\n";
+  stats_figure(os, experiment);
+  if (present.empty()) return os.str();
+  trace_datablocks(os, experiment, present);
+  const Curves curves{present, std::to_string(desired + 1)};
+  joint_panel_geometry(os);
+  path_figure(os, experiment, curves);
+  tool_error_figure(os, experiment, curves);
+  for (const JointFigure& f : kJointFigures) joint_figure(os, experiment, curves, f, chatter);
   return os.str();
 }
 
