@@ -188,31 +188,110 @@ std::string figure_script(const std::vector<std::string>& gains_sets) {
   return os.str();
 }
 
-}  // namespace
-
-int run_ablation(const AblationArgs& args) {
-  const LoopProfile profile = load_loop_profile(args.profile);
-  if (!profile.rate_hz) throw InputError("--profile " + args.profile + ": rate_hz: the ablation needs the profile's rate");
+/// The profile to ablate: it has a rate, and each group has its <group>-<profile> experiment.
+LoopProfile ablation_profile(const std::string& name) {
+  const LoopProfile profile = load_loop_profile(name);
+  if (!profile.rate_hz) throw InputError("--profile " + name + ": rate_hz: the ablation needs the profile's rate");
   for (const char* g : kGroups) {  // the profile's experiments exist
     try {
       load_experiment(std::string(g) + "-" + profile.name);
     } catch (const InputError& e) {
-      throw InputError("--profile " + args.profile + ": the ablation runs the experiments <group>-" + profile.name +
+      throw InputError("--profile " + name + ": the ablation runs the experiments <group>-" + profile.name +
                        " (data/experiments/): " + e.what());
     }
   }
-  // gain sets: the paper's for every law, then the tuned ones given (one per law at most)
-  std::vector<std::pair<std::string, std::vector<Gains>>> sets = {{"paper", {}}};
+  return profile;
+}
+
+/// Named sets of gains: the paper's for every law, then the tuned ones given (one per law at most).
+using GainSets = std::vector<std::pair<std::string, std::vector<Gains>>>;
+GainSets gain_sets(const std::vector<std::string>& files) {
+  GainSets sets = {{"paper", {}}};
   for (const LawDescriptor* law : laws()) sets[0].second.push_back(paper_gains(*law));
-  if (!args.gains_files.empty()) {
+  if (!files.empty()) {
     sets.push_back({"tuned", {}});
-    for (const std::string& file : args.gains_files) {
+    for (const std::string& file : files) {
       const Gains g = load_gains(resolve_data_file("gains", file, "gains"));
       for (const Gains& other : sets[1].second)
         if (&other.law() == &g.law()) throw InputError(file + ": controller: a second tuned gains file for " + g.name());
       sets[1].second.push_back(g);
     }
   }
+  return sets;
+}
+
+/// Every run of every step, sorted to (set, law, step, group) for the summary, and the steps as
+/// the result records them.
+struct StepRuns {
+  std::vector<Row> rows;
+  json steps = json::array();
+};
+StepRuns run_steps(const LoopProfile& profile, const GainSets& sets, double duration, int threads) {
+  StepRuns out;
+  for (const Step& step : kSteps) {
+    std::vector<ScenarioSpec> specs;
+    for (const char* group : kGroups) {
+      ScenarioSpec s;
+      s.base = step_experiment(group, profile, step, duration);
+      s.experiment = s.base->name;
+      specs.push_back(s);
+    }
+    const ScenarioSet scenarios(specs, CostWeights{}, Aggregation::mean, "ablation " + std::string(step.name), threads);
+    out.steps.push_back({{"name", step.name}, {"what", step.what}, {"scenarios", scenario_list_json(specs)}});
+    for (const auto& [set_name, gains] : sets) {
+      const std::vector<CostBreakdown> costs = scenarios.evaluate(gains);
+      for (std::size_t c = 0; c < gains.size(); ++c)
+        for (std::size_t g = 0; g < specs.size(); ++g)
+          out.rows.push_back({set_name, gains[c].name(), step.name, kGroups[g], costs[c].scenarios[g]});
+    }
+  }
+  // rows are (step, set, law, group); sorted stably to (set, law, step, group) for the summary
+  std::stable_sort(out.rows.begin(), out.rows.end(), [](const Row& a, const Row& b) {
+    return std::tie(a.gains_set, a.law) < std::tie(b.gains_set, b.law);
+  });
+  return out;
+}
+
+/// ablation.json: the profile, the steps, the gains and every run.
+json result_json(const AblationArgs& args, const LoopProfile& profile, const GainSets& sets, const StepRuns& runs,
+                 int threads, double seconds) {
+  json gains_json = json::object(), runs_json = json::array();
+  for (const auto& [set_name, gains] : sets)
+    for (const Gains& g : gains) gains_json[set_name][g.name()] = to_json(g);
+  for (const Row& r : runs.rows) {
+    json run = to_json(r.run.metrics);
+    runs_json.push_back({{"gains", r.gains_set}, {"controller", r.law}, {"step", r.step}, {"experiment", r.group},
+                         {"status", to_string(r.run.status)}, {"reason", r.run.reason}, {"metrics", run}});
+  }
+  return {{"study", "ablation"},
+          {"profile", write_value(profile)},
+          {"unknown_friction", to_json_fields(unknown_friction())},
+          {"duration", args.duration},
+          {"steps", runs.steps},
+          {"gains", gains_json},
+          {"gains_files", args.gains_files},
+          {"runs", runs_json},
+          {"threads", threads},
+          {"timings", {{"seconds", seconds}}},
+          {"provenance", provenance()}};
+}
+
+/// The summaries as a table on stdout.
+void print_summaries(const LoopProfile& profile, const std::vector<Summary>& summaries) {
+  std::printf("ablation of the loop towards %s (means over the groups whose runs complete at every step: n of %zu)\n",
+              profile.name.c_str(), std::size(kGroups));
+  std::printf("%-6s %-9s %-11s %5s %10s %14s %14s %14s\n", "gains", "control", "step", "n", "rms[mm]",
+              "TV_appl[Nm/s]", "AP_appl[N2m2]", "AP_cmd[N2m2]");
+  for (const Summary& s : summaries)
+    std::printf("%-6s %-9s %-11s %5d %10.4g %14.5g %14.5g %14.5g\n", s.gains_set.c_str(), s.law.c_str(), s.step.c_str(),
+                s.groups, s.tool_rms_mm, s.tv_applied, s.ap_applied, s.ap_command);
+}
+
+}  // namespace
+
+int run_ablation(const AblationArgs& args) {
+  const LoopProfile profile = ablation_profile(args.profile);
+  const GainSets sets = gain_sets(args.gains_files);
   const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
   const fs::path dir(args.out_dir);
   const std::string result_file = (dir / "ablation.json").string(), runs_file = (dir / "ablation.runs.csv").string(),
@@ -221,56 +300,15 @@ int run_ablation(const AblationArgs& args) {
   for (const std::string& f : {result_file, runs_file, summary_file, script_file}) check_output_path(f);
 
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Row> rows;
-  json steps = json::array();
-  for (const Step& step : kSteps) {
-    std::vector<ScenarioSpec> specs;
-    for (const char* group : kGroups) {
-      ScenarioSpec s;
-      s.base = step_experiment(group, profile, step, args.duration);
-      s.experiment = s.base->name;
-      specs.push_back(s);
-    }
-    const ScenarioSet scenarios(specs, CostWeights{}, Aggregation::mean, "ablation " + std::string(step.name), threads);
-    steps.push_back({{"name", step.name}, {"what", step.what}, {"scenarios", scenario_list_json(specs)}});
-    for (const auto& [set_name, gains] : sets) {
-      const std::vector<CostBreakdown> costs = scenarios.evaluate(gains);
-      for (std::size_t c = 0; c < gains.size(); ++c)
-        for (std::size_t g = 0; g < specs.size(); ++g)
-          rows.push_back({set_name, gains[c].name(), step.name, kGroups[g], costs[c].scenarios[g]});
-    }
-  }
-  // rows are (step, set, law, group); sorted stably to (set, law, step, group) for the summary
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
-    return std::tie(a.gains_set, a.law) < std::tie(b.gains_set, b.law);
-  });
+  const StepRuns runs = run_steps(profile, sets, args.duration, threads);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::vector<Summary> summaries = summarise(rows);
+  const std::vector<Summary> summaries = summarise(runs.rows);
 
-  json gains_json = json::object(), runs = json::array();
-  for (const auto& [set_name, gains] : sets)
-    for (const Gains& g : gains) gains_json[set_name][g.name()] = to_json(g);
-  for (const Row& r : rows) {
-    json run = to_json(r.run.metrics);
-    runs.push_back({{"gains", r.gains_set}, {"controller", r.law}, {"step", r.step}, {"experiment", r.group},
-                    {"status", to_string(r.run.status)}, {"reason", r.run.reason}, {"metrics", run}});
-  }
-  const json result = {{"study", "ablation"},
-                       {"profile", write_value(profile)},
-                       {"unknown_friction", to_json_fields(unknown_friction())},
-                       {"duration", args.duration},
-                       {"steps", steps},
-                       {"gains", gains_json},
-                       {"gains_files", args.gains_files},
-                       {"runs", runs},
-                       {"threads", threads},
-                       {"timings", {{"seconds", seconds}}},
-                       {"provenance", provenance()}};
   std::vector<std::string> set_names;
   for (const auto& s : sets) set_names.push_back(s.first);
   OutputSet files;
-  files.add(result_file, dump_json(result, result_file) + "\n");
-  files.add(runs_file, rows_csv(rows));
+  files.add(result_file, dump_json(result_json(args, profile, sets, runs, threads, seconds), result_file) + "\n");
+  files.add(runs_file, rows_csv(runs.rows));
   files.add(summary_file, summary_csv(summaries));
   files.add(script_file, figure_script(set_names));
   files.commit();
@@ -280,14 +318,8 @@ int run_ablation(const AblationArgs& args) {
                  ? "figure " + (dir / "ablation.png").string()
                  : "figure failed (see " + (dir / "ablation.gnuplot.log").string() + ")";
 
-  std::printf("ablation of the loop towards %s (means over the groups whose runs complete at every step: n of %zu)\n",
-              profile.name.c_str(), std::size(kGroups));
-  std::printf("%-6s %-9s %-11s %5s %10s %14s %14s %14s\n", "gains", "control", "step", "n", "rms[mm]",
-              "TV_appl[Nm/s]", "AP_appl[N2m2]", "AP_cmd[N2m2]");
-  for (const Summary& s : summaries)
-    std::printf("%-6s %-9s %-11s %5d %10.4g %14.5g %14.5g %14.5g\n", s.gains_set.c_str(), s.law.c_str(), s.step.c_str(),
-                s.groups, s.tool_rms_mm, s.tv_applied, s.ap_applied, s.ap_command);
-  std::fprintf(stderr, "smctune: ablation: %zu runs in %.1f s on %d thread%s; wrote %s, %s, %s; %s\n", rows.size(),
+  print_summaries(profile, summaries);
+  std::fprintf(stderr, "smctune: ablation: %zu runs in %.1f s on %d thread%s; wrote %s, %s, %s; %s\n", runs.rows.size(),
                seconds, threads, threads == 1 ? "" : "s", result_file.c_str(), runs_file.c_str(), summary_file.c_str(),
                figure.c_str());
   return 0;

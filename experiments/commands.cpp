@@ -225,6 +225,43 @@ int run_simulate(const SimulateArgs& args) {
 
 namespace {
 
+/// Every law, in the registry's order, with its default gains unless a file of `files` replaces
+/// them (one file per law at most).
+std::vector<Gains> compare_gains(const std::vector<std::string>& files) {
+  std::vector<Gains> gains;
+  for (const LawDescriptor* law : laws()) gains.push_back(paper_gains(*law));
+  std::vector<std::string> gains_source(gains.size());
+  for (const std::string& f : files) {
+    const Gains g = load_gains(f);
+    for (std::size_t k = 0; k < gains.size(); ++k) {
+      if (&gains[k].law() != &g.law()) continue;
+      if (!gains_source[k].empty())
+        throw InputError("-g " + f + ": a second gains file for " + g.name() + " (the first: " + gains_source[k] +
+                         "); give one per controller");
+      gains_source[k] = f;
+      gains[k] = g;
+    }
+  }
+  return gains;
+}
+
+/// The experiments of the -e lists, each once: trace and figure files are named after the
+/// experiment, so two of one name would overwrite each other.
+std::vector<PreparedExperiment> compare_experiments(const std::vector<std::string>& lists) {
+  std::vector<std::string> names;
+  for (const std::string& list : lists)
+    for (const std::string& e : split_list(list, "-e")) names.push_back(e);
+  std::vector<PreparedExperiment> experiments;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    experiments.push_back(prepare(names[i]));
+    for (std::size_t j = 0; j < i; ++j)
+      if (experiments[j].experiment.name == experiments[i].experiment.name)
+        throw InputError("-e " + names[i] + ": the experiment \"" + experiments[i].experiment.name +
+                         "\" is already in the list (as " + names[j] + "); its output files would collide");
+  }
+  return experiments;
+}
+
 /// The table on stdout: a row per run, the metric columns in their table units.
 std::string compare_table(const std::vector<Run>& runs) {
   int w = 10;
@@ -263,36 +300,41 @@ std::string compare_csv(const std::vector<Run>& runs) {
   return csv;
 }
 
+/// The regression golden file (data/golden/): each run's status and metrics.
+json golden_json(const std::vector<Run>& runs) {
+  json golden = json::array();
+  for (const Run& r : runs)
+    golden.push_back({{"experiment", r.experiment},
+                      {"controller", r.gains.name()},
+                      {"status", to_string(r.result.status)},
+                      {"t_end", r.result.t_end},
+                      {"metrics", to_json(r.result.metrics)}});
+  return {{"note", "Golden metrics of the paper's default gains on the shipped experiments. "
+                   "Regenerate only with: smctune compare --no-figures --write-golden "
+                   "data/golden/paper-gains.json (docs/REPRODUCTION.md)."},
+          {"runs", golden},
+          {"provenance", provenance()}};
+}
+
+/// The figures of `runs` (experiment-major, `laws_count` runs an experiment); a note for the user.
+std::string compare_figures(const fs::path& dir, const std::vector<PreparedExperiment>& experiments,
+                            std::size_t laws_count, const std::vector<Run>& runs) {
+  std::vector<std::string> experiment_names;
+  std::vector<std::vector<double>> chatter;
+  for (std::size_t e = 0; e < experiments.size(); ++e) {
+    experiment_names.push_back(experiments[e].experiment.name);
+    chatter.emplace_back();
+    for (std::size_t c = 0; c < laws_count; ++c)
+      chatter.back().push_back(runs[e * laws_count + c].result.metrics.chattering.torque_variation_total);
+  }
+  return make_compare_figures(dir.string(), experiment_names, chatter);
+}
+
 }  // namespace
 
 int run_compare(const CompareArgs& args) {
-  // every law, in the registry's order, with its default gains unless a file replaces them
-  std::vector<Gains> gains;
-  for (const LawDescriptor* law : laws()) gains.push_back(paper_gains(*law));
-  std::vector<std::string> gains_source(gains.size());
-  for (const std::string& f : args.gains_files) {
-    const Gains g = load_gains(f);
-    for (std::size_t k = 0; k < gains.size(); ++k) {
-      if (&gains[k].law() != &g.law()) continue;
-      if (!gains_source[k].empty())
-        throw InputError("-g " + f + ": a second gains file for " + g.name() + " (the first: " + gains_source[k] +
-                         "); give one per controller");
-      gains_source[k] = f;
-      gains[k] = g;
-    }
-  }
-  std::vector<std::string> names;
-  for (const std::string& list : args.experiments)
-    for (const std::string& e : split_list(list, "-e")) names.push_back(e);
-  std::vector<PreparedExperiment> experiments;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    experiments.push_back(prepare(names[i]));
-    // trace and figure files are named after the experiment: two of one name would overwrite
-    for (std::size_t j = 0; j < i; ++j)
-      if (experiments[j].experiment.name == experiments[i].experiment.name)
-        throw InputError("-e " + names[i] + ": the experiment \"" + experiments[i].experiment.name +
-                         "\" is already in the list (as " + names[j] + "); its output files would collide");
-  }
+  const std::vector<Gains> gains = compare_gains(args.gains_files);
+  const std::vector<PreparedExperiment> experiments = compare_experiments(args.experiments);
   const fs::path dir(args.out_dir);
   const FolderLock lock(args.out_dir);
 
@@ -313,21 +355,7 @@ int run_compare(const CompareArgs& args) {
   const json out = {{"runs", jruns}, {"experiments", exps}, {"provenance", provenance()},
                     {"threads", 1}};
   OutputSet files;
-  if (!args.golden_out.empty()) {
-    json golden = json::array();
-    for (const Run& r : runs)
-      golden.push_back({{"experiment", r.experiment},
-                        {"controller", r.gains.name()},
-                        {"status", to_string(r.result.status)},
-                        {"t_end", r.result.t_end},
-                        {"metrics", to_json(r.result.metrics)}});
-    const json doc = {{"note", "Golden metrics of the paper's default gains on the shipped experiments. "
-                               "Regenerate only with: smctune compare --no-figures --write-golden "
-                               "data/golden/paper-gains.json (docs/REPRODUCTION.md)."},
-                      {"runs", golden},
-                      {"provenance", provenance()}};
-    files.add(args.golden_out, dump_json(doc, args.golden_out) + "\n");
-  }
+  if (!args.golden_out.empty()) files.add(args.golden_out, dump_json(golden_json(runs), args.golden_out) + "\n");
   files.add((dir / "compare.json").string(), dump_json(out, (dir / "compare.json").string()) + "\n");
   files.add((dir / "compare.csv").string(), compare_csv(runs));
   for (const Run& r : runs)
@@ -339,17 +367,8 @@ int run_compare(const CompareArgs& args) {
     std::cout << "(the metrics of a failed run cover the samples before it ended)\n";
   for (const std::string& f : failures) std::cout << f << '\n';
   std::string figure_note;
-  if (args.figures && is_root_rank()) {  // compare is not shared among ranks: each runs it, rank 0 writes
-    std::vector<std::string> experiment_names;
-    std::vector<std::vector<double>> chatter;
-    for (std::size_t e = 0; e < experiments.size(); ++e) {
-      experiment_names.push_back(experiments[e].experiment.name);
-      chatter.emplace_back();
-      for (std::size_t c = 0; c < gains.size(); ++c)
-        chatter.back().push_back(runs[e * gains.size() + c].result.metrics.chattering.torque_variation_total);
-    }
-    figure_note = make_compare_figures(dir.string(), experiment_names, chatter);
-  }
+  if (args.figures && is_root_rank())  // compare is not shared among ranks: each runs it, rank 0 writes
+    figure_note = compare_figures(dir, experiments, gains.size(), runs);
   std::fprintf(stderr, "smctune: wrote %s/compare.json, compare.csv, traces/%s\n",
                dir.string().c_str(), figure_note.empty() ? "" : ("; " + figure_note).c_str());
   return 0;

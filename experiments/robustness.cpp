@@ -93,30 +93,77 @@ std::string gains_label(const std::string& arg) {
   return stem;
 }
 
-}  // namespace
-
-int run_robustness(const RobustnessArgs& args) {
+/// The set of --set, or the -e experiments as they are, one scenario each; --bootstrap-seed applied.
+RobustnessSet robustness_set(const RobustnessArgs& args) {
   RobustnessSet set;
   if (!args.set.empty()) {
     const std::string path = resolve_data_file("robustness", args.set, "robustness set");
     set = robustness_set_from_json(read_json_file(path), path);
   } else {
-    // -e: the listed experiments as they are, one scenario each
     json scenarios = json::array();
     for (const std::string& e : args.experiments)
       for (const std::string& item : split_list(e, "--experiments")) scenarios.push_back({{"experiment", item}});
     set = robustness_set_from_json(json{{"name", "experiments"}, {"scenarios", scenarios}}, "--experiments");
   }
   if (args.bootstrap_seed >= 0) set.bootstrap_seed = static_cast<std::uint64_t>(args.bootstrap_seed);
+  return set;
+}
+
+/// The gains of -g, each labelled after its file; a label taken already gets "#2", "#3", ...
+struct LabelledGains {
   std::vector<Gains> gains;
   std::vector<std::string> labels;
-  for (const std::string& g : args.gains_files) {
-    gains.push_back(load_gains(resolve_data_file("gains", g, "gains")));
+};
+LabelledGains labelled_gains(const std::vector<std::string>& files) {
+  LabelledGains out;
+  for (const std::string& g : files) {
+    out.gains.push_back(load_gains(resolve_data_file("gains", g, "gains")));
     std::string label = gains_label(g);
-    for (std::size_t n = 2; std::find(labels.begin(), labels.end(), label) != labels.end(); ++n)
+    for (std::size_t n = 2; std::find(out.labels.begin(), out.labels.end(), label) != out.labels.end(); ++n)
       label = gains_label(g) + "#" + std::to_string(n);
-    labels.push_back(label);
+    out.labels.push_back(label);
   }
+  return out;
+}
+
+/// The result's entry of each gains: its summary, gains, file and runs (with their drawn values).
+json per_gains_json(const std::vector<RobustnessSummary>& summaries, const LabelledGains& gains,
+                    const std::vector<std::string>& files, const std::vector<CostBreakdown>& costs,
+                    const RobustnessSet& set) {
+  json per_gains = json::array();
+  const json drawn = sample_draws_json(set.scenarios);
+  for (std::size_t g = 0; g < summaries.size(); ++g) {
+    json runs = to_json(costs[g]).at("scenarios");
+    for (std::size_t i = 0, d = 0; i < runs.size(); ++i)
+      if (set.scenarios[i].sample) runs[i]["drawn"] = drawn[d++];
+    json entry = to_json(summaries[g]);
+    entry["gains"] = to_json(gains.gains[g]);
+    entry["file"] = files[g];
+    entry["scenarios"] = runs;
+    per_gains.push_back(entry);
+  }
+  return per_gains;
+}
+
+/// The summaries as a table on stdout.
+void print_summaries(const std::vector<RobustnessSummary>& summaries, std::size_t scenarios, const std::string& set) {
+  std::printf("robustness of %zu gains over %zu scenarios (%s)\n", summaries.size(), scenarios, set.c_str());
+  std::printf("%-22s %-26s %5s %11s %23s %11s %11s %11s %11s\n", "gains", "metric", "n", "mean", "mean 95% CI", "p5",
+              "p50", "p95", "max");
+  for (const RobustnessSummary& s : summaries) {
+    std::printf("%-22s %-26s %5zu %11.4g   [%9.4g, %9.4g]\n", s.label.c_str(), "failure_rate", s.runs, s.failure_rate,
+                s.failure_low, s.failure_high);
+    for (const MetricSummary& m : s.metrics)
+      std::printf("%-22s %-26s %5zu %11.4g   [%9.4g, %9.4g] %11.4g %11.4g %11.4g %11.4g\n", s.label.c_str(),
+                  m.metric.c_str(), m.n, m.mean, m.mean_low, m.mean_high, m.p5, m.p50, m.p95, m.max);
+  }
+}
+
+}  // namespace
+
+int run_robustness(const RobustnessArgs& args) {
+  const RobustnessSet set = robustness_set(args);
+  const LabelledGains gains = labelled_gains(args.gains_files);
   const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
   const fs::path dir(args.out_dir);
   const std::string result_file = (dir / (set.name + ".robustness.json")).string();
@@ -130,28 +177,17 @@ int run_robustness(const RobustnessArgs& args) {
   const ScenarioSet scenarios(set.scenarios, set.weights, Aggregation::mean, set.source, threads);
   if (RankGroup* group = rank_group()) group->barrier();  // the batch's time, not the ranks' setup skew
   const auto t1 = std::chrono::steady_clock::now();
-  const std::vector<CostBreakdown> costs = scenarios.evaluate(gains);  // every (gains, scenario) run at once
+  const std::vector<CostBreakdown> costs = scenarios.evaluate(gains.gains);  // every (gains, scenario) run at once
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   const double setup = std::chrono::duration<double>(t1 - t0).count();
 
   std::vector<RobustnessSummary> summaries;
-  json per_gains = json::array();
-  const json drawn = sample_draws_json(set.scenarios);
-  for (std::size_t g = 0; g < gains.size(); ++g) {
-    summaries.push_back(summarise_robustness(labels[g], costs[g], set));
-    json runs = to_json(costs[g]).at("scenarios");
-    for (std::size_t i = 0, d = 0; i < runs.size(); ++i)
-      if (set.scenarios[i].sample) runs[i]["drawn"] = drawn[d++];
-    json entry = to_json(summaries.back());
-    entry["gains"] = to_json(gains[g]);
-    entry["file"] = args.gains_files[g];
-    entry["scenarios"] = runs;
-    per_gains.push_back(entry);
-  }
-  const std::size_t total_runs = gains.size() * scenarios.size();
+  for (std::size_t g = 0; g < gains.gains.size(); ++g)
+    summaries.push_back(summarise_robustness(gains.labels[g], costs[g], set));
+  const std::size_t total_runs = gains.gains.size() * scenarios.size();
   json result = {{"study", "robustness"},
                  {"set", to_json(set)},
-                 {"gains", per_gains},
+                 {"gains", per_gains_json(summaries, gains, args.gains_files, costs, set)},
                  {"threads", threads},
                  {"ranks", rank_count()},
                  {"timings", {{"setup_seconds", setup}, {"evaluation_seconds", seconds},
@@ -159,7 +195,7 @@ int run_robustness(const RobustnessArgs& args) {
                  {"provenance", provenance()}};
   OutputSet files;
   files.add(result_file, dump_json(result, result_file) + "\n");
-  files.add(runs_file, runs_csv(labels, costs));
+  files.add(runs_file, runs_csv(gains.labels, costs));
   files.add(summary_file, summary_csv(summaries));
   files.add(script_file, figure_script(set.name, summaries));
   files.commit();
@@ -169,16 +205,7 @@ int run_robustness(const RobustnessArgs& args) {
                  ? "figure " + (dir / (set.name + ".png")).string()
                  : "figure failed (see " + (dir / (set.name + ".gnuplot.log")).string() + ")";
 
-  std::printf("robustness of %zu gains over %zu scenarios (%s)\n", gains.size(), scenarios.size(), set.name.c_str());
-  std::printf("%-22s %-26s %5s %11s %23s %11s %11s %11s %11s\n", "gains", "metric", "n", "mean", "mean 95% CI", "p5",
-              "p50", "p95", "max");
-  for (const RobustnessSummary& s : summaries) {
-    std::printf("%-22s %-26s %5zu %11.4g   [%9.4g, %9.4g]\n", s.label.c_str(), "failure_rate", s.runs, s.failure_rate,
-                s.failure_low, s.failure_high);
-    for (const MetricSummary& m : s.metrics)
-      std::printf("%-22s %-26s %5zu %11.4g   [%9.4g, %9.4g] %11.4g %11.4g %11.4g %11.4g\n", s.label.c_str(),
-                  m.metric.c_str(), m.n, m.mean, m.mean_low, m.mean_high, m.p5, m.p50, m.p95, m.max);
-  }
+  print_summaries(summaries, scenarios.size(), set.name);
   std::fprintf(stderr,
                "smctune: robustness: %zu runs in %.2f s on %d rank%s x %d thread%s (%.1f runs/s); wrote %s, %s, %s; %s\n",
                total_runs, seconds, rank_count(), rank_count() == 1 ? "" : "s", threads, threads == 1 ? "" : "s",
