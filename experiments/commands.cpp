@@ -1,12 +1,12 @@
 #include "commands.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -15,6 +15,7 @@
 #include "smctune/files.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
+#include "smctune/metric_columns.hpp"
 #include "smctune/mujoco.hpp"
 #include "smctune/provenance.hpp"
 
@@ -222,12 +223,15 @@ int run_simulate(const SimulateArgs& args) {
   return 0;
 }
 
-int run_compare(const CompareArgs& args) {
-  // every law, in the registry's order, with its default gains unless a file replaces them
+namespace {
+
+/// Every law, in the registry's order, with its default gains unless a file of `files` replaces
+/// them (one file per law at most).
+std::vector<Gains> compare_gains(const std::vector<std::string>& files) {
   std::vector<Gains> gains;
   for (const LawDescriptor* law : laws()) gains.push_back(paper_gains(*law));
   std::vector<std::string> gains_source(gains.size());
-  for (const std::string& f : args.gains_files) {
+  for (const std::string& f : files) {
     const Gains g = load_gains(f);
     for (std::size_t k = 0; k < gains.size(); ++k) {
       if (&gains[k].law() != &g.law()) continue;
@@ -238,18 +242,99 @@ int run_compare(const CompareArgs& args) {
       gains[k] = g;
     }
   }
+  return gains;
+}
+
+/// The experiments of the -e lists, each once: trace and figure files are named after the
+/// experiment, so two of one name would overwrite each other.
+std::vector<PreparedExperiment> compare_experiments(const std::vector<std::string>& lists) {
   std::vector<std::string> names;
-  for (const std::string& list : args.experiments)
+  for (const std::string& list : lists)
     for (const std::string& e : split_list(list, "-e")) names.push_back(e);
   std::vector<PreparedExperiment> experiments;
   for (std::size_t i = 0; i < names.size(); ++i) {
     experiments.push_back(prepare(names[i]));
-    // trace and figure files are named after the experiment: two of one name would overwrite
     for (std::size_t j = 0; j < i; ++j)
       if (experiments[j].experiment.name == experiments[i].experiment.name)
         throw InputError("-e " + names[i] + ": the experiment \"" + experiments[i].experiment.name +
                          "\" is already in the list (as " + names[j] + "); its output files would collide");
   }
+  return experiments;
+}
+
+/// The table on stdout: a row per run, the metric columns in their table units.
+std::string compare_table(const std::vector<Run>& runs) {
+  int w = 10;
+  for (const Run& r : runs) w = std::max(w, static_cast<int>(r.experiment.size()));
+  char cell[512];
+  std::snprintf(cell, sizeof cell, "%-*s %-8s %-9s", w, "experiment", "control", "status");
+  std::string table = cell;
+  for (const MetricColumn& c : metric_columns()) {
+    std::snprintf(cell, sizeof cell, " %*s", c.table.width, c.table.header);
+    table += cell;
+  }
+  table += '\n';
+  for (const Run& r : runs) {
+    std::snprintf(cell, sizeof cell, "%-*s %-8s %-9s", w, r.experiment.c_str(), r.gains.name(),
+                  to_string(r.result.status));
+    table += cell;
+    for (const MetricColumn& c : metric_columns()) {
+      std::snprintf(cell, sizeof cell, " %*.*f", c.table.width, c.table.precision, c.table_value(r.result.metrics));
+      table += cell;
+    }
+    table += '\n';
+  }
+  return table;
+}
+
+/// compare.csv: a row per run, the metric columns in their units (6 significant digits).
+std::string compare_csv(const std::vector<Run>& runs) {
+  std::string csv = "experiment,controller,status";
+  for (const MetricColumn& c : metric_columns()) csv += std::string(",") + c.csv;
+  csv += '\n';
+  for (const Run& r : runs) {
+    csv += r.experiment + ',' + r.gains.name() + ',' + to_string(r.result.status);
+    for (const MetricColumn& c : metric_columns()) csv += ',' + fmt("%.6g", c.value(r.result.metrics));
+    csv += '\n';
+  }
+  return csv;
+}
+
+/// The regression golden file (data/golden/): each run's status and metrics.
+json golden_json(const std::vector<Run>& runs) {
+  json golden = json::array();
+  for (const Run& r : runs)
+    golden.push_back({{"experiment", r.experiment},
+                      {"controller", r.gains.name()},
+                      {"status", to_string(r.result.status)},
+                      {"t_end", r.result.t_end},
+                      {"metrics", to_json(r.result.metrics)}});
+  return {{"note", "Golden metrics of the paper's default gains on the shipped experiments. "
+                   "Regenerate only with: smctune compare --no-figures --write-golden "
+                   "data/golden/paper-gains.json (docs/REPRODUCTION.md)."},
+          {"runs", golden},
+          {"provenance", provenance()}};
+}
+
+/// The figures of `runs` (experiment-major, `laws_count` runs an experiment); a note for the user.
+std::string compare_figures(const fs::path& dir, const std::vector<PreparedExperiment>& experiments,
+                            std::size_t laws_count, const std::vector<Run>& runs) {
+  std::vector<std::string> experiment_names;
+  std::vector<std::vector<double>> chatter;
+  for (std::size_t e = 0; e < experiments.size(); ++e) {
+    experiment_names.push_back(experiments[e].experiment.name);
+    chatter.emplace_back();
+    for (std::size_t c = 0; c < laws_count; ++c)
+      chatter.back().push_back(runs[e * laws_count + c].result.metrics.chattering.torque_variation_total);
+  }
+  return make_compare_figures(dir.string(), experiment_names, chatter);
+}
+
+}  // namespace
+
+int run_compare(const CompareArgs& args) {
+  const std::vector<Gains> gains = compare_gains(args.gains_files);
+  const std::vector<PreparedExperiment> experiments = compare_experiments(args.experiments);
   const fs::path dir(args.out_dir);
   const FolderLock lock(args.out_dir);
 
@@ -258,39 +343,11 @@ int run_compare(const CompareArgs& args) {
     for (const Gains& g : gains) runs.push_back(run_one(px, g));
 
   // table on stdout, CSV and JSON files
-  std::ostringstream table, csv;
-  csv << "experiment,controller,status,tool_rms_mm,tool_mean_mm,tool_variance_mm2,tool_max_mm,"
-         "tool_steady_rms_mm,convergence_time_s,torque_variation_Nm_per_s,hf_power_share,effort,"
-         "saturation_time_s,sliding_rms\n";
-  int w = 10;
-  for (const Run& r : runs) w = std::max(w, static_cast<int>(r.experiment.size()));
-  char line[512];
-  std::snprintf(line, sizeof line,
-                "%-*s %-8s %-9s %8s %8s %9s %8s %10s %7s %9s %6s %9s %6s %7s\n", w, "experiment",
-                "control", "status", "rms[mm]", "mean[mm]", "var[mm2]", "max[mm]", "steady[mm]",
-                "conv[s]", "TV[Nm/s]", "HF[%]", "effort", "sat[s]", "s_rms");
-  table << line;
   json jruns = json::array();
   std::vector<std::string> failures;
   for (const Run& r : runs) {
-    const Metrics& m = r.result.metrics;
-    const char* status = to_string(r.result.status);
-    if (r.result.status == RunStatus::failed) failures.push_back(r.experiment + " " + r.gains.name() +
-                                                                 ": failed: " + r.result.reason);
-    std::snprintf(line, sizeof line,
-                  "%-*s %-8s %-9s %8.3f %8.3f %9.4f %8.3f %10.4f %7.3f %9.1f %6.2f %9.1f %6.3f %7.4f\n",
-                  w, r.experiment.c_str(), r.gains.name(), status, 1e3 * m.tool_rms,
-                  1e3 * m.tool_mean, 1e6 * m.tool_variance, 1e3 * m.tool_max, 1e3 * m.tool_steady_rms,
-                  m.tool_convergence_time, m.chattering.torque_variation_total, 100 * m.chattering.hf_power_share_total,
-                  m.effort_total, m.saturation_time_any, m.sliding_rms_total);
-    table << line;
-    csv << r.experiment << ',' << r.gains.name() << ',' << status << ','
-        << fmt("%.6g", 1e3 * m.tool_rms) << ',' << fmt("%.6g", 1e3 * m.tool_mean) << ','
-        << fmt("%.6g", 1e6 * m.tool_variance) << ',' << fmt("%.6g", 1e3 * m.tool_max) << ','
-        << fmt("%.6g", 1e3 * m.tool_steady_rms) << ','
-        << fmt("%.6g", m.tool_convergence_time) << ',' << fmt("%.6g", m.chattering.torque_variation_total)
-        << ',' << fmt("%.6g", m.chattering.hf_power_share_total) << ',' << fmt("%.6g", m.effort_total) << ','
-        << fmt("%.6g", m.saturation_time_any) << ',' << fmt("%.6g", m.sliding_rms_total) << '\n';
+    if (r.result.status == RunStatus::failed)
+      failures.push_back(r.experiment + " " + r.gains.name() + ": failed: " + r.result.reason);
     jruns.push_back(run_json(r));
   }
   json exps = json::array();
@@ -298,43 +355,20 @@ int run_compare(const CompareArgs& args) {
   const json out = {{"runs", jruns}, {"experiments", exps}, {"provenance", provenance()},
                     {"threads", 1}};
   OutputSet files;
-  if (!args.golden_out.empty()) {
-    json golden = json::array();
-    for (const Run& r : runs)
-      golden.push_back({{"experiment", r.experiment},
-                        {"controller", r.gains.name()},
-                        {"status", to_string(r.result.status)},
-                        {"t_end", r.result.t_end},
-                        {"metrics", to_json(r.result.metrics)}});
-    const json doc = {{"note", "Golden metrics of the paper's default gains on the shipped experiments. "
-                               "Regenerate only with: smctune compare --no-figures --write-golden "
-                               "data/golden/paper-gains.json (docs/REPRODUCTION.md)."},
-                      {"runs", golden},
-                      {"provenance", provenance()}};
-    files.add(args.golden_out, dump_json(doc, args.golden_out) + "\n");
-  }
+  if (!args.golden_out.empty()) files.add(args.golden_out, dump_json(golden_json(runs), args.golden_out) + "\n");
   files.add((dir / "compare.json").string(), dump_json(out, (dir / "compare.json").string()) + "\n");
-  files.add((dir / "compare.csv").string(), csv.str());
+  files.add((dir / "compare.csv").string(), compare_csv(runs));
   for (const Run& r : runs)
     files.add((dir / "traces" / (r.experiment + "_" + r.gains.name() + ".csv")).string(),
               trace_csv(r.trace));
   files.commit();
-  std::cout << table.str();
+  std::cout << compare_table(runs);
   if (!failures.empty())
     std::cout << "(the metrics of a failed run cover the samples before it ended)\n";
   for (const std::string& f : failures) std::cout << f << '\n';
   std::string figure_note;
-  if (args.figures && is_root_rank()) {  // compare is not shared among ranks: each runs it, rank 0 writes
-    std::vector<std::string> experiment_names;
-    std::vector<std::vector<double>> chatter;
-    for (std::size_t e = 0; e < experiments.size(); ++e) {
-      experiment_names.push_back(experiments[e].experiment.name);
-      chatter.emplace_back();
-      for (std::size_t c = 0; c < gains.size(); ++c)
-        chatter.back().push_back(runs[e * gains.size() + c].result.metrics.chattering.torque_variation_total);
-    }
-    figure_note = make_compare_figures(dir.string(), experiment_names, chatter);
-  }
+  if (args.figures && is_root_rank())  // compare is not shared among ranks: each runs it, rank 0 writes
+    figure_note = compare_figures(dir, experiments, gains.size(), runs);
   std::fprintf(stderr, "smctune: wrote %s/compare.json, compare.csv, traces/%s\n",
                dir.string().c_str(), figure_note.empty() ? "" : ("; " + figure_note).c_str());
   return 0;
