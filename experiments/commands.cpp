@@ -130,7 +130,7 @@ std::string fmt(const char* format, double v) {
 
 Gains load_gains(const std::string& path) {
   const json doc = read_json_file(path);
-  if (doc.is_object() && doc.contains("tuned")) return gains_from_json(doc.at("tuned"), path + " (tuned)");
+  if (doc.is_object() && doc.contains("tuned")) return gains_from_json(doc["tuned"], Where(path, "tuned"));
   return gains_from_json(doc, path);
 }
 

@@ -148,11 +148,13 @@ SingleRun run_single(const JobConfig& job, const RunFiles& files, bool resume, b
   SingleRun out;
   if (resume && !fs::exists(files.checkpoint) && fs::exists(files.result)) {
     const json doc = read_json_file(files.result);
-    if (doc.is_object() && doc.contains("job") && same_job(doc.at("job")) && !doc.value("interrupted", true)) {
+    if (doc.is_object() && doc.contains("job") && same_job(doc["job"])) {  // a result of this job
       out.result = read_record<TunedResult>(doc, files.result);
-      out.reused = true;
-      std::fprintf(stderr, "smctune: %s: complete result %s kept\n", label.c_str(), files.result.c_str());
-      return out;
+      if (!out.result.interrupted) {
+        out.reused = true;
+        std::fprintf(stderr, "smctune: %s: complete result %s kept\n", label.c_str(), files.result.c_str());
+        return out;
+      }
     }
   }
   JobHooks hooks;
@@ -225,9 +227,8 @@ void print_bounds(const std::vector<OnBound>& on_bounds, const char* indent) {
               << '\n';
 }
 
-}  // namespace
-
-int run_optimise(const OptimiseArgs& args) {
+/// The job file with the command line's overrides (threads resolved: 0 is all cores).
+JobConfig job_of(const OptimiseArgs& args) {
   const std::string path = resolve_data_file("jobs", args.config, "job");
   JobConfig job = job_from_json(read_json_file(path), path);
   if (args.threads >= 0) job.threads = args.threads;
@@ -242,11 +243,35 @@ int run_optimise(const OptimiseArgs& args) {
   if (rank_count() > 1)  // a wall-clock budget would end the stage at another evaluation on each rank
     for (std::size_t i = 0; i < job.pipeline.size(); ++i)
       if (job.pipeline[i].max_seconds > 0)
-        throw InputError(path + ": pipeline[" + std::to_string(i) +
-                         "].max_seconds: not available under mpirun (the ranks would stop at different "
-                         "evaluations); use max_evaluations (got " + format_value(job.pipeline[i].max_seconds) + ")");
-  const int threads = job.threads > 0 ? job.threads : omp_get_max_threads();
-  job.threads = threads;
+        (Where(path, "pipeline")[i] / "max_seconds")
+            .fail("not available under mpirun (the ranks would stop at different evaluations); use max_evaluations",
+                  job.pipeline[i].max_seconds);
+  job.threads = job.threads > 0 ? job.threads : omp_get_max_threads();
+  return job;
+}
+
+/// A seed study's summary on stdout.
+void print_summary(const std::string& name, const SeedSummary& summary, std::size_t seeds) {
+  std::cout << "seed study " << name << ": " << summary.runs.size() << " of " << seeds << " seeds\n";
+  std::printf("%-8s %12s %12s\n", "seed", "cost", "held-out");
+  for (const SeedSummary::Run& run : summary.runs)
+    std::printf("%-8llu %12.6g %12s\n", static_cast<unsigned long long>(run.seed), run.cost,
+                run.held_out_cost ? fmt("%.6g", *run.held_out_cost).c_str() : "-");
+  const auto spread_line = [](const char* what, const SpreadRecord& c) {
+    std::printf("%s: median %.6g, min %.6g, max %.6g, max/min %.4f\n", what, c.median, c.min, c.max, c.max_over_min.value_or(0));
+  };
+  spread_line("cost", summary.cost);
+  if (summary.held_out_cost) spread_line("held-out", *summary.held_out_cost);
+  for (const auto& [param, b] : summary.on_bounds)
+    std::printf("on a bound: %s (lower in %d, upper in %d of %zu seeds)\n", param.c_str(), b.lower, b.upper, summary.runs.size());
+  if (summary.best) std::cout << "best seed " << summary.best->seed << ": " << to_json(summary.best->tuned).dump() << '\n';
+}
+
+}  // namespace
+
+int run_optimise(const OptimiseArgs& args) {
+  JobConfig job = job_of(args);
+  const int threads = job.threads;
 
   const fs::path dir(job.out_dir);
   const FolderLock lock(job.out_dir);  // one writer per output folder
@@ -303,19 +328,7 @@ int run_optimise(const OptimiseArgs& args) {
   const SeedSummary summary = seed_summary(job, results, names, threads);
   write_file_atomic(summary_file, dump_json(to_json_fields(summary), summary_file) + "\n");
 
-  std::cout << "seed study " << job.name << ": " << results.size() << " of " << seeds.size() << " seeds\n";
-  std::printf("%-8s %12s %12s\n", "seed", "cost", "held-out");
-  for (const SeedSummary::Run& run : summary.runs)
-    std::printf("%-8llu %12.6g %12s\n", static_cast<unsigned long long>(run.seed), run.cost,
-                run.held_out_cost ? fmt("%.6g", *run.held_out_cost).c_str() : "-");
-  const auto spread_line = [](const char* what, const SpreadRecord& c) {
-    std::printf("%s: median %.6g, min %.6g, max %.6g, max/min %.4f\n", what, c.median, c.min, c.max, c.max_over_min.value_or(0));
-  };
-  spread_line("cost", summary.cost);
-  if (summary.held_out_cost) spread_line("held-out", *summary.held_out_cost);
-  for (const auto& [name, b] : summary.on_bounds)
-    std::printf("on a bound: %s (lower in %d, upper in %d of %zu seeds)\n", name.c_str(), b.lower, b.upper, results.size());
-  if (summary.best) std::cout << "best seed " << summary.best->seed << ": " << to_json(summary.best->tuned).dump() << '\n';
+  print_summary(job.name, summary, seeds.size());
   std::fprintf(stderr, "smctune: %s%s: %zu seeds, %ld evaluations in %.1f s on %d thread%s; wrote %s\n",
                job.name.c_str(), interrupted ? " (interrupted: the results so far are kept)" : "", results.size(),
                evaluations, seconds, threads, threads == 1 ? "" : "s", summary_file.c_str());

@@ -45,7 +45,7 @@ std::string front_csv(const ParetoResult& result) {
   for (const ParetoResult::Controller& c : result.controllers)
     for (const ParetoPointRecord& p : c.front) {
       os << c.controller << ',' << p.index.value_or(0);
-      for (Criterion o : result.objectives) os << ',' << p.objectives.at(to_string(o));
+      for (Criterion o : result.objectives) os << ',' << p.objectives[o].value_or(0);
       std::string params;
       for (const auto& [name, v] : p.parameters) params += (params.empty() ? "" : " ") + name + "=" + format_value(v);
       os << ",\"" << params << "\"\n";
@@ -58,9 +58,10 @@ std::string points_csv(const ParetoResult& result) {
   std::ostringstream os;
   os.precision(10);
   os << "kind,label,controller,tracking,chattering,feasible\n";
-  const auto row = [&](const char* kind, const std::string& label, const char* controller,
-                       const std::map<std::string, double>& o, bool feasible) {
-    os << kind << ',' << label << ',' << controller << ',' << o.at("tracking") << ',' << o.at("chattering") << ','
+  const auto value = [](const std::optional<double>& v) { return v ? format_value(*v) : std::string(); };  // empty: missing
+  const auto row = [&](const char* kind, const std::string& label, const char* controller, const ObjectiveValues& o,
+                       bool feasible) {
+    os << kind << ',' << label << ',' << controller << ',' << value(o.tracking) << ',' << value(o.chattering) << ','
        << (feasible ? 1 : 0) << '\n';
   };
   for (const ParetoResult::Controller& c : result.controllers)
@@ -152,15 +153,15 @@ void print_result(const ParetoResult& r) {
   for (const ParetoResult::Controller& c : r.controllers) {
     double t = INFINITY, ch = INFINITY;
     for (const ParetoPointRecord& p : c.front) {
-      t = std::min(t, p.objectives.at("tracking"));
-      ch = std::min(ch, p.objectives.at("chattering"));
+      t = std::min(t, p.objectives.tracking.value_or(INFINITY));
+      ch = std::min(ch, p.objectives.chattering.value_or(INFINITY));
     }
     std::printf("%-9s %7zu %6d %12ld %9.4g mm %12.5g %13.4f%% %16s\n", c.controller.c_str(), c.front.size(), c.generations,
                 c.evaluations, t, ch, 100 * c.hypervolume_share, c.paper.feasible ? "feasible" : "infeasible");
     for (const EpsilonRecord& e : c.epsilon)
       if (e.found)
         std::printf("  epsilon check at chattering <= %.5g: tracking %.5g mm, the front %s (%+.2f%%)\n", e.eps,
-                    e.point->objectives.at("tracking"),
+                    e.point->objectives.tracking.value_or(INFINITY),
                     e.front_tracking->is_number() ? fmt("%.5g mm", e.front_tracking->get<double>()).c_str() : "none",
                     100 * e.improvement.value_or(0));
       else
@@ -254,7 +255,7 @@ int run_pareto(const ParetoArgs& args) {
 
 int run_pick(const PickArgs& args) {
   const json doc = read_json_file(args.file);
-  if (!doc.is_object() || !doc.contains("study") || doc.at("study") != "pareto")
+  if (!doc.is_object() || !doc.contains("study") || doc["study"] != "pareto")
     throw InputError(args.file + ": study: not a pareto result (written by smctune pareto)");
   const ParetoResult result = read_record<ParetoResult>(doc, args.file);
   const ParetoResult::Controller* chosen = nullptr;
@@ -278,12 +279,12 @@ int run_pick(const PickArgs& args) {
     const bool by_chattering = std::isfinite(args.max_chattering);
     const double bound = by_chattering ? args.max_chattering : args.max_tracking;
     const char* limited = by_chattering ? "chattering" : "tracking";
-    const char* minimised = by_chattering ? "tracking" : "chattering";
+    const Criterion limit = by_chattering ? Criterion::chattering : Criterion::tracking;
+    const Criterion minimised = by_chattering ? Criterion::tracking : Criterion::chattering;
     for (std::size_t i = 0; i < front.size(); ++i) {
-      const std::map<std::string, double>& o = front[i].objectives;
-      if (o.at(limited) > bound) continue;
-      if (index < 0 || o.at(minimised) < front[static_cast<std::size_t>(index)].objectives.at(minimised))
-        index = static_cast<long>(i);
+      const ObjectiveValues& o = front[i].objectives;
+      if (!o[limit] || !o[minimised] || *o[limit] > bound) continue;
+      if (index < 0 || *o[minimised] < *front[static_cast<std::size_t>(index)].objectives[minimised]) index = static_cast<long>(i);
     }
     if (index < 0)
       throw InputError(std::string("--max-") + limited + ": no front point has " + limited + " <= " + format_value(bound));
@@ -301,7 +302,7 @@ int run_pick(const PickArgs& args) {
                                  : (fs::path(args.file).parent_path() /
                                     (job.name + "." + out.controller + ".pick" + std::to_string(index) + ".tuned.json")).string();
   write_file_atomic(target, dump_json(to_json_fields(out), target) + "\n");
-  std::printf("picked %s point %ld: %s\n", out.controller.c_str(), index, json(out.point.objectives).dump().c_str());
+  std::printf("picked %s point %ld: %s\n", out.controller.c_str(), index, to_json_fields(out.point.objectives).dump().c_str());
   std::fprintf(stderr, "smctune: wrote %s (simulate -g, compare -g and verify accept it)\n", target.c_str());
   return 0;
 }

@@ -2,6 +2,7 @@
 // that is tampered with, deleted or added is a mismatch; a malformed result is bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 
 #include <nlohmann/json.hpp>
@@ -123,6 +124,73 @@ TEST_F(Verify, AMalformedResultIsBadInputNamingTheField) {
     }
     EXPECT_NE(msg.find(field), std::string::npos) << field << " -> " << (msg.empty() ? "accepted" : msg);
   }
+}
+
+/// The keys a field list names, in its order (an archive that reads and writes nothing).
+struct KeyLister {
+  static constexpr bool kReading = false;
+  std::vector<std::string> keys;
+  template <class T>
+  void operator()(const char* key, const T&) { keys.push_back(key); }
+  template <class T>
+  void required(const char* key, const T&) { keys.push_back(key); }
+  template <class F>
+  void group(const char* key, F&&, bool = false) { keys.push_back(key); }
+  void allow(const char*) {}
+};
+
+/// Changes the first number (depth first; an integer n -> n + 1, another x -> 1.5 x + 1), else the
+/// first bool, else the first string under v, keeping its type; an empty array gets an entry.
+/// False if there was nothing to change.
+bool perturb(json& v) {
+  if (v.is_number_integer()) {
+    v = v.get<long long>() + 1;
+    return true;
+  }
+  if (v.is_number()) {
+    v = 1.5 * v.get<double>() + 1;
+    return true;
+  }
+  if (v.is_boolean()) {
+    v = !v.get<bool>();
+    return true;
+  }
+  if (v.is_string()) {
+    v = v.get<std::string>() + "x";
+    return true;
+  }
+  if (v.is_array() && v.empty()) {
+    v.push_back(0);
+    return true;
+  }
+  for (auto& child : v) if (perturb(child)) return true;
+  return false;
+}
+
+// A field added to TunedResult's field list is written and compared with no other edit: every key
+// the list names (taken from the list itself, so a new one is in this loop), changed in a real
+// result, is a mismatch or bad input naming it, except the job (the input, validated as a job
+// file) and the values that describe the run rather than its result (checked for form only).
+TEST_F(Verify, EveryFieldTheResultListsIsVerified) {
+  KeyLister lister;
+  const TunedResult none;
+  TunedResult::fields(none, lister);
+  const std::vector<std::string> described = {"job", "threads", "ranks", "timings", "provenance"};
+  std::size_t tested = 0;
+  for (const std::string& key : lister.keys) {
+    if (!result_->contains(key) || std::find(described.begin(), described.end(), key) != described.end()) continue;
+    json doc = *result_;
+    ASSERT_TRUE(perturb(doc[key])) << key;
+    std::string found;
+    try {
+      found = all(check(doc).mismatches);
+    } catch (const InputError& e) {
+      found = e.what();
+    }
+    EXPECT_NE(found.find(key), std::string::npos) << key << " changed to " << doc[key].dump().substr(0, 200) << " -> " << found;
+    ++tested;
+  }
+  EXPECT_GE(tested, 10u);  // tuned, start, tuned_parameters, on_bounds, interrupted, cost, stages, ...
 }
 
 }  // namespace

@@ -79,6 +79,41 @@ void validate_mujoco_options(const MujocoOptions& o, double period, const Where&
                o.timestep);
 }
 
+namespace {
+
+/// A link's <inertial>: the principal axes of the inertia, computed here in double precision
+/// (MuJoCo 2.2.2's own diagonalisation of a `fullinertia`, Jacobi to its own tolerance, costs up to
+/// 5e-8 relative in qacc for the UR10's full URSim tensors; a diagonal tensor and its frame are
+/// taken as given).
+std::string inertial_xml(const LinkParams& L) {
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(L.inertia);
+  Mat3 R = es.eigenvectors();
+  if (R.determinant() < 0) R.col(2) = -R.col(2);
+  const Eigen::Quaterniond qi(R);
+  const Vec3 Ip = es.eigenvalues();
+  return "<inertial pos=\"" + nums({L.com[0], L.com[1], L.com[2]}) + "\" quat=\"" + nums({qi.w(), qi.x(), qi.y(), qi.z()}) +
+         "\" mass=\"" + num(L.mass) + "\" diaginertia=\"" + nums({Ip[0], Ip[1], Ip[2]}) + "\"/>\n";
+}
+
+/// A motor per joint (ctrlrange = torque limit), or first-order filter actuators with an actuator lag.
+std::string actuators_xml(const RobotParams& p, const MujocoOptions& options) {
+  std::ostringstream x;
+  x << "  <actuator>\n";
+  for (int i = 0; i < kDof; ++i) {
+    x << "    ";
+    if (options.actuator_time_constant > 0)  // force = act, d act/dt = (ctrl - act) / T_a
+      x << "<general dyntype=\"filter\" dynprm=\"" << num(options.actuator_time_constant) << "\" gainprm=\"1\"";
+    else
+      x << "<motor";
+    x << " name=\"motor" << i + 1 << "\" joint=\"joint" << i + 1 << "\" gear=\"1\" ctrllimited=\"true\" ctrlrange=\""
+      << nums({-p.torque_limit[i], p.torque_limit[i]}) << "\"/>\n";
+  }
+  x << "  </actuator>\n";
+  return x.str();
+}
+
+}  // namespace
+
 std::string to_mjcf(const RobotParams& p, const MujocoOptions& options) {
   std::ostringstream x;
   x << "<!-- Written by smctune (docs/MODEL.md, \"MJCF\"): standard DH, body i is DH frame i; "
@@ -113,17 +148,7 @@ std::string to_mjcf(const RobotParams& p, const MujocoOptions& options) {
       << "\" limited=\"false\" range=\"" << nums({p.position_min[i], p.position_max[i]})
       << "\" armature=\"" << num(p.armature[i]) << "\" damping=\"" << num(p.friction.viscous[i])
       << "\" frictionloss=\"" << num(p.friction.coulomb[i]) << "\" stiffness=\"0\"/>\n";
-    // The principal axes of the inertia, computed here in double precision: MuJoCo 2.2.2's own
-    // diagonalisation of a `fullinertia` (Jacobi, to its own tolerance) costs up to 5e-8 relative
-    // in qacc for the UR10's full URSim tensors; a diagonal tensor and its frame are taken as given.
-    const Eigen::SelfAdjointEigenSolver<Mat3> es(L.inertia);
-    Mat3 R = es.eigenvectors();
-    if (R.determinant() < 0) R.col(2) = -R.col(2);
-    const Eigen::Quaterniond qi(R);
-    const Vec3 Ip = es.eigenvalues();
-    x << in << "<inertial pos=\"" << nums({L.com[0], L.com[1], L.com[2]}) << "\" quat=\""
-      << nums({qi.w(), qi.x(), qi.y(), qi.z()}) << "\" mass=\"" << num(L.mass) << "\" diaginertia=\""
-      << nums({Ip[0], Ip[1], Ip[2]}) << "\"/>\n";
+    x << in << inertial_xml(L);
     // visual only: a capsule from the joint's anchor to the frame origin (a sphere if they meet)
     const char* vis = "contype=\"0\" conaffinity=\"0\" group=\"1\" density=\"0\"";
     if (anchor.norm() > 1e-6)
@@ -147,19 +172,7 @@ std::string to_mjcf(const RobotParams& p, const MujocoOptions& options) {
     x << indent << "</body>\n";
   }
   x << "  </worldbody>\n";
-  x << "  <actuator>\n";
-  for (int i = 0; i < kDof; ++i) {
-    x << "    ";
-    if (options.actuator_time_constant > 0)  // force = act, d act/dt = (ctrl - act) / T_a
-      x << "<general dyntype=\"filter\" dynprm=\"" << num(options.actuator_time_constant) << "\" gainprm=\"1\"";
-    else
-      x << "<motor";
-    x << " name=\"motor" << i + 1 << "\" joint=\"joint" << i + 1
-      << "\" gear=\"1\" ctrllimited=\"true\" ctrlrange=\""
-      << nums({-p.torque_limit[i], p.torque_limit[i]}) << "\"/>\n";
-  }
-  x << "  </actuator>\n";
-  x << "</mujoco>\n";
+  x << actuators_xml(p, options) << "</mujoco>\n";
   return x.str();
 }
 

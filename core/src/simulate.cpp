@@ -73,6 +73,91 @@ const char* to_string(RunStatus status) {
   return status == RunStatus::failed ? "failed" : "completed";
 }
 
+namespace {
+
+/// The plant engine of a run: ours (SUNDIALS over our dynamics) or MuJoCo, with memory of its own.
+std::unique_ptr<Plant> make_plant(const PreparedExperiment& px, double lag) {
+  if (px.mujoco) return std::make_unique<MujocoPlant>(*px.mujoco);
+  return std::make_unique<PlantIntegrator>(px.plant, px.experiment.sim.integrator, lag);
+}
+
+/// What the controller gets at sample k: the state as the sensor reads it (exactly, without one),
+/// the reference, and the disturbance if the controller knows it.
+void fill_input(ControlInput& in, const PreparedExperiment& px, std::size_t k, const Vec6& q, const Vec6& dq,
+                const Vec6& tau_d, Sensor* sensor) {
+  const Reference& ref = px.reference;
+  in.t = ref.t[k];
+  if (sensor) {
+    sensor->read(q, dq, in.q, in.dq);
+  } else {
+    in.q = q;
+    in.dq = dq;
+  }
+  in.q_d = ref.q[k];
+  in.dq_d = ref.dq[k];
+  in.qdd_d = ref.qdd[k];
+  in.tau_d_known = px.experiment.disturbance.known_to_controller ? tau_d : Vec6::Zero();
+}
+
+/// What the loop records at sample k: the state, the reference, the command and the torques, and
+/// under a real loop what the controller read and what acts on the joints just after t_k (the
+/// actuator's torque, or the held command).
+void record(Trace& tr, const PreparedExperiment& px, std::size_t k, const Vec6& q, const Vec6& dq, const ControlInput& in,
+            const ControlOutput& out, const Vec6& tau_d, const Transport* transport, double lag, const Vec6& tau_a) {
+  const Reference& ref = px.reference;
+  tr.t.push_back(ref.t[k]);
+  tr.q.push_back(q);
+  tr.dq.push_back(dq);
+  tr.q_d.push_back(ref.q[k]);
+  tr.dq_d.push_back(ref.dq[k]);
+  tr.tau.push_back(out.tau);
+  tr.tau_cmd.push_back(out.tau_cmd);
+  tr.tau_d.push_back(tau_d);
+  tr.s.push_back(out.s);
+  tr.p.push_back(tool_position(px.plant, q));
+  tr.p_d.push_back(ref.p_d[k]);
+  if (transport) {
+    tr.q_m.push_back(in.q);
+    tr.dq_m.push_back(in.dq);
+    tr.tau_applied.push_back(lag > 0 ? tau_a : transport->split() > 0 ? transport->older() : transport->newer());
+  }
+}
+
+/// A period dt cut in two by a fractional latency (`split` first) shares its rk4 substeps between
+/// the parts in proportion to their lengths (each part at least one step), so the step length stays
+/// about the period's: with one substep each part takes one.
+void split_substeps(int substeps, double split, double dt, int& first, int& second) {
+  if (split <= 0 || substeps <= 1) return;
+  first = std::clamp(static_cast<int>(std::lround(substeps * split / dt)), 1, substeps - 1);
+  second = substeps - first;
+}
+
+/// One control period [t, t1] of a real loop, with the actuator's lag and the substeps of each part.
+struct RealPeriod {
+  double t, t1, lag;
+  int first_part_steps, second_part_steps;
+};
+
+/// Advances the plant through a real loop's period: one held torque per part, [t_k, t_k + split)
+/// the older command, then the newer (the model terms M, nle of the sample only for the first).
+bool advance_real_loop(Plant& plant, const Transport& transport, const RealPeriod& p, const Mat6* M, const Vec6* nle,
+                       const Vec6& tau_d, Vec6& q, Vec6& dq, Vec6& tau_a) {
+  auto part = [&](double a, double b, const Vec6& held, bool at_sample) {
+    const Mat6* m = at_sample ? M : nullptr;
+    const Vec6* c = at_sample ? nle : nullptr;
+    if (p.lag > 0) return plant.advance_actuated(a, b, held, tau_d, q, dq, tau_a, m, c);
+    return m ? plant.advance(a, b, held + tau_d, q, dq, *m, *c) : plant.advance(a, b, held + tau_d, q, dq);
+  };
+  const double split = transport.split();
+  if (split <= 0) return part(p.t, p.t1, transport.newer(), true);
+  plant.set_substeps(p.first_part_steps);
+  const bool first = part(p.t, p.t + split, transport.older(), true);
+  plant.set_substeps(p.second_part_steps);
+  return first && part(p.t + split, p.t1, transport.newer(), false);
+}
+
+}  // namespace
+
 SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& tr) {
   const Experiment& ex = px.experiment;
   const Reference& ref = px.reference;
@@ -81,10 +166,7 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
   // always has, bit for bit.
   const LoopProfile* loop = ex.loop && !ex.loop->ideal() ? &*ex.loop : nullptr;
   const double lag = loop ? loop->actuator_time_constant : 0.0;
-  // the plant engine: ours (SUNDIALS over our dynamics) or MuJoCo, with memory of this run's own
-  const std::unique_ptr<Plant> plant_engine =
-      px.mujoco ? std::unique_ptr<Plant>(std::make_unique<MujocoPlant>(*px.mujoco))
-                : std::unique_ptr<Plant>(std::make_unique<PlantIntegrator>(px.plant, ex.sim.integrator, lag));
+  const std::unique_ptr<Plant> plant_engine = make_plant(px, lag);
   Plant& plant = *plant_engine;
   Disturbance disturbance(ex.disturbance);
   controller.reset();
@@ -100,21 +182,14 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
   std::optional<Sensor> sensor;
   std::optional<Transport> transport;
   Vec6 tau_a = Vec6::Zero();
+  int first_part_steps = 1, second_part_steps = 1;
   if (loop) {
     Workspace ws;
     const Vec6 hold = gravity_torque(px.controller_model, ws, q);
     sensor.emplace(*loop, ref.dt);
     transport.emplace(*loop, ref.dt, hold);
     tau_a = hold;
-  }
-  // A period cut in two by a fractional latency shares its rk4 substeps between the parts in
-  // proportion to their lengths (each part at least one step), so the step length stays about the
-  // period's: with one substep each part takes one.
-  const int substeps = ex.sim.integrator.substeps;
-  int first_part_steps = 1, second_part_steps = 1;
-  if (loop && transport->split() > 0 && substeps > 1) {
-    first_part_steps = std::clamp(static_cast<int>(std::lround(substeps * transport->split() / ref.dt)), 1, substeps - 1);
-    second_part_steps = substeps - first_part_steps;
+    split_substeps(ex.sim.integrator.substeps, transport->split(), ref.dt, first_part_steps, second_part_steps);
   }
   // The controller's M and C dq + G belong to the plant's state only when it reads that state.
   const bool reuse_terms = px.plant_is_controller_model && (!loop || loop->exact_sensor());
@@ -123,17 +198,7 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
   for (std::size_t k = 0; k < n; ++k) {
     const double t = ref.t[k];
     const Vec6 tau_d = ex.disturbance.enabled ? disturbance.next() : Vec6::Zero();
-    in.t = t;
-    if (loop) {
-      sensor->read(q, dq, in.q, in.dq);
-    } else {
-      in.q = q;
-      in.dq = dq;
-    }
-    in.q_d = ref.q[k];
-    in.dq_d = ref.dq[k];
-    in.qdd_d = ref.qdd[k];
-    in.tau_d_known = ex.disturbance.known_to_controller ? tau_d : Vec6::Zero();
+    fill_input(in, px, k, q, dq, tau_d, loop ? &*sensor : nullptr);
     controller.compute(in, ref.dt, out);
     if (!out.tau_cmd.allFinite() || !out.s.allFinite()) {  // e.g. absurd gains overflow
       res.status = RunStatus::failed;
@@ -142,62 +207,25 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
     }
     if (loop) transport->push(out.tau);
 
-    tr.t.push_back(t);
-    tr.q.push_back(q);
-    tr.dq.push_back(dq);
-    tr.q_d.push_back(ref.q[k]);
-    tr.dq_d.push_back(ref.dq[k]);
-    tr.tau.push_back(out.tau);
-    tr.tau_cmd.push_back(out.tau_cmd);
-    tr.tau_d.push_back(tau_d);
-    tr.s.push_back(out.s);
-    tr.p.push_back(tool_position(px.plant, q));
-    tr.p_d.push_back(ref.p_d[k]);
-    if (loop) {
-      tr.q_m.push_back(in.q);
-      tr.dq_m.push_back(in.dq);
-      // what acts on the joints just after t_k: the actuator's torque, or the held command
-      tr.tau_applied.push_back(lag > 0 ? tau_a : transport->split() > 0 ? transport->older() : transport->newer());
-    }
+    record(tr, px, k, q, dq, in, out, tau_d, loop ? &*transport : nullptr, lag, tau_a);
     res.t_end = t;
     if (k + 1 == n) break;
 
     const double t1 = ref.t[k + 1];
     const Mat6* M = reuse_terms && out.model_terms ? &out.M : nullptr;
-    const Vec6* nle = M ? &out.nle : nullptr;
-    bool advanced;
-    if (!loop) {
-      advanced = M ? plant.advance(t, t1, out.tau + tau_d, q, dq, *M, *nle)
-                   : plant.advance(t, t1, out.tau + tau_d, q, dq);
-    } else {
-      // one held torque per part of the period: [t_k, t_k + split) the older command, then the newer
-      auto part = [&](double a, double b, const Vec6& held, bool at_sample) {
-        const Mat6* m = at_sample ? M : nullptr;
-        const Vec6* c = at_sample ? nle : nullptr;
-        if (lag > 0) return plant.advance_actuated(a, b, held, tau_d, q, dq, tau_a, m, c);
-        return m ? plant.advance(a, b, held + tau_d, q, dq, *m, *c) : plant.advance(a, b, held + tau_d, q, dq);
-      };
-      const double split = transport->split();
-      if (split > 0) {
-        plant.set_substeps(first_part_steps);
-        advanced = part(t, t + split, transport->older(), true);
-        plant.set_substeps(second_part_steps);
-        advanced = advanced && part(t + split, t1, transport->newer(), false);
-      } else {
-        advanced = part(t, t1, transport->newer(), true);
-      }
-    }
+    const bool advanced =
+        !loop ? (M ? plant.advance(t, t1, out.tau + tau_d, q, dq, *M, out.nle) : plant.advance(t, t1, out.tau + tau_d, q, dq))
+              : advance_real_loop(plant, *transport, {t, t1, lag, first_part_steps, second_part_steps}, M,
+                                  M ? &out.nle : nullptr, tau_d, q, dq, tau_a);
     if (!advanced) {
       res.status = RunStatus::failed;
       res.reason = "integrator: " + plant.error();
       break;
     }
-    Eigen::Index joint;
-    if (dq.cwiseAbs().maxCoeff(&joint) > ex.sim.speed_bound) {
+    if (Eigen::Index joint; dq.cwiseAbs().maxCoeff(&joint) > ex.sim.speed_bound) {
       res.status = RunStatus::failed;
-      res.reason = "joint " + std::to_string(joint + 1) + " speed " + fmt_g(std::abs(dq[joint])) +
-                   " rad/s above the " + fmt_g(ex.sim.speed_bound) + " rad/s bound at t = " +
-                   seconds(t1) + " s";
+      res.reason = "joint " + std::to_string(joint + 1) + " speed " + fmt_g(std::abs(dq[joint])) + " rad/s above the " +
+                   fmt_g(ex.sim.speed_bound) + " rad/s bound at t = " + seconds(t1) + " s";
       break;
     }
   }

@@ -280,6 +280,25 @@ FilteredSignal filter_signal(const FilterSpec& filter, double dt, const std::vec
   return out;
 }
 
+namespace {
+
+/// The filtered reference at sample k within the joints' position range and velocity limit;
+/// joints are named 1..6 in messages (`where`: "<file>: <path>: ").
+void check_limits(const RobotParams& P, const Reference& ref, std::size_t k, const std::string& where) {
+  for (int i = 0; i < kDof; ++i) {
+    const double q = ref.q[k][i], dq = ref.dq[k][i];
+    const std::string joint = "joint " + std::to_string(i + 1);
+    if (q < P.position_min[i] || q > P.position_max[i])
+      throw InputError(where + joint + " leaves its position range at t = " + num(ref.t[k]) + " s (q = " + num(q) +
+                       " rad, range [" + num(P.position_min[i]) + ", " + num(P.position_max[i]) + "])");
+    if (std::abs(dq) > P.velocity_limit[i])
+      throw InputError(where + joint + " exceeds its velocity limit at t = " + num(ref.t[k]) + " s (dq = " + num(dq) +
+                       " rad/s, limit " + num(P.velocity_limit[i]) + " rad/s)");
+  }
+}
+
+}  // namespace
+
 Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, const Where& at) {
   spec.validate(at / "reference");
   const std::string where = at.file() + ": " + (at / "reference").path() + ": ";
@@ -342,21 +361,8 @@ Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, con
   const DiscreteFilter filter(spec.filter, spec.dt);
   filter.run<kDof>(ref.q_ik.data(), N, ref.q_ik[0], ref.q.data(), ref.dq.data(), ref.qdd.data());
 
-  // Limits of the filtered reference; joints are named 1..6 in messages.
-  const RobotParams& P = model.params();
   for (std::size_t k = 0; k < N; ++k) {
-    for (int i = 0; i < kDof; ++i) {
-      const double q = ref.q[k][i], dq = ref.dq[k][i];
-      const std::string joint = "joint " + std::to_string(i + 1);
-      if (q < P.position_min[i] || q > P.position_max[i])
-        throw InputError(where + joint + " leaves its position range at t = " + num(ref.t[k]) +
-                         " s (q = " + num(q) + " rad, range [" + num(P.position_min[i]) + ", " +
-                         num(P.position_max[i]) + "])");
-      if (std::abs(dq) > P.velocity_limit[i])
-        throw InputError(where + joint + " exceeds its velocity limit at t = " + num(ref.t[k]) +
-                         " s (dq = " + num(dq) + " rad/s, limit " + num(P.velocity_limit[i]) +
-                         " rad/s)");
-    }
+    check_limits(model.params(), ref, k, where);
     ref.p_d[k] = tool_pose(model, ref.q[k]).translation();
   }
   return ref;

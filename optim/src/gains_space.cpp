@@ -106,40 +106,33 @@ GainsSpace gains_space_from_json(const json& node, const Gains& base, const Wher
   return resolve_space(spec, base, at, period);
 }
 
-GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period) {
-  const LawDescriptor& law = base.law();
-  auto known = [&](const std::string& name, const Where& field) -> const GainSpec& {
-    if (const int i = law.index(name); i >= 0) return law.gains[static_cast<std::size_t>(i)];
-    std::string list;
-    for (const GainSpec& g : law.gains) list += (list.empty() ? "" : ", ") + std::string(g.key);
-    field.fail("unknown gain for " + std::string(law.name) + " (valid: " + list + ")", "\"" + name + "\"");
-  };
-  auto check_names = [&](const std::vector<std::string>& names, const Where& field) {
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      known(names[i], field[i]);
-      if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) != names.begin() + static_cast<std::ptrdiff_t>(i))
-        field[i].fail("is listed twice", "\"" + names[i] + "\"");
-    }
-  };
-  const std::vector<std::string>& per_joint = spec.per_joint;
-  check_names(per_joint, at / "per_joint");
-  for (std::size_t i = 0; i < per_joint.size(); ++i)
-    if (!known(per_joint[i], at).per_joint)
-      (at / "per_joint")[i].fail("is one number for all joints and cannot be tuned per joint", "\"" + per_joint[i] + "\"");
-  std::vector<std::string> tune;
-  if (spec.tune) {
-    tune = *spec.tune;
-    check_names(tune, at / "tune");
-  } else {
-    for (const GainSpec& g : law.gains)
-      if (g.tuned) tune.push_back(g.key);
+namespace {
+
+/// The law's gain called `name`, or an InputError at `field` listing the valid ones.
+const GainSpec& known_gain(const LawDescriptor& law, const std::string& name, const Where& field) {
+  if (const int i = law.index(name); i >= 0) return law.gains[static_cast<std::size_t>(i)];
+  std::string list;
+  for (const GainSpec& g : law.gains) list += (list.empty() ? "" : ", ") + std::string(g.key);
+  field.fail("unknown gain for " + std::string(law.name) + " (valid: " + list + ")", "\"" + name + "\"");
+}
+
+/// A list of gain names: each a gain of the law, each once.
+void check_gain_names(const LawDescriptor& law, const std::vector<std::string>& names, const Where& field) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    known_gain(law, names[i], field[i]);
+    if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) != names.begin() + static_cast<std::ptrdiff_t>(i))
+      field[i].fail("is listed twice", "\"" + names[i] + "\"");
   }
+}
+
+/// The default bounds with the spec's moved; a bound the job moves loses the default's reason (a
+/// recorded job restates the defaults).
+std::vector<Parameter> bounds_of(const SpaceSpec& spec, const LawDescriptor& law, const Where& at, double period) {
   std::vector<Parameter> bounds = default_parameters(law, period);
   for (const auto& [name, given] : spec.bounds) {
-    const GainSpec& d = known(name, at / "bounds" / name);
+    const GainSpec& d = known_gain(law, name, at / "bounds" / name);
     for (Parameter& p : bounds)
       if (p.name == d.key) {
-        // a bound the job moves loses the default's reason (a recorded job restates the defaults)
         const double lower = given.lower.value_or(p.lower), upper = given.upper.value_or(p.upper);
         if (lower != p.lower) p.lower_reason = "set by the job";
         if (upper != p.upper) p.upper_reason = "set by the job";
@@ -148,9 +141,15 @@ GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& 
         p.scale = given.scale.value_or(p.scale);
       }
   }
-  // every check a file can fail, with the file's own field names: the bounds of every gain the
-  // file names (a bound on a gain it does not tune is as wrong as on one it does), the start of
-  // every tuned gain
+  return bounds;
+}
+
+/// Every check a file can fail, with the file's own field names: the bounds of every gain the file
+/// names (a bound on a gain it does not tune is as wrong as on one it does), the start of every
+/// tuned gain.
+void check_bounds(const SpaceSpec& spec, const std::vector<Parameter>& bounds, const std::vector<std::string>& tune,
+                  const Gains& base, const Where& at) {
+  const std::vector<std::string>& per_joint = spec.per_joint;
   for (const Parameter& p : bounds) {
     const bool tuned = std::find(tune.begin(), tune.end(), p.name) != tune.end();
     if (!tuned && !spec.bounds.count(p.name)) continue;
@@ -167,7 +166,7 @@ GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& 
       }
     }
     if (!tuned) continue;
-    const GainSpec& s = known(p.name, f);
+    const GainSpec& s = known_gain(base.law(), p.name, f);
     const Vec6& start = base.vec(p.name);
     const bool expand = std::find(per_joint.begin(), per_joint.end(), p.name) != per_joint.end();
     const Where start_at(at.file(), "start");
@@ -183,6 +182,11 @@ GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& 
                       format_values(start));
     }
   }
+}
+
+/// The tuned parameters in the law's order, a gain tuned per joint as six ("K1[0]" ... "K1[5]").
+std::vector<Parameter> tuned_parameters(const std::vector<Parameter>& bounds, const std::vector<std::string>& tune,
+                                        const std::vector<std::string>& per_joint) {
   std::vector<Parameter> params;
   for (const Parameter& p : bounds) {
     if (std::find(tune.begin(), tune.end(), p.name) == tune.end()) continue;
@@ -196,8 +200,30 @@ GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& 
       params.push_back(q);
     }
   }
+  return params;
+}
+
+}  // namespace
+
+GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period) {
+  const LawDescriptor& law = base.law();
+  check_gain_names(law, spec.per_joint, at / "per_joint");
+  for (std::size_t i = 0; i < spec.per_joint.size(); ++i)
+    if (!known_gain(law, spec.per_joint[i], at).per_joint)
+      (at / "per_joint")[i].fail("is one number for all joints and cannot be tuned per joint", "\"" + spec.per_joint[i] + "\"");
+  std::vector<std::string> tune;
+  if (spec.tune) {
+    tune = *spec.tune;
+    check_gain_names(law, tune, at / "tune");
+  } else {
+    for (const GainSpec& g : law.gains)
+      if (g.tuned) tune.push_back(g.key);
+  }
+  const std::vector<Parameter> bounds = bounds_of(spec, law, at, period);
+  check_bounds(spec, bounds, tune, base, at);
+  const std::vector<Parameter> params = tuned_parameters(bounds, tune, spec.per_joint);
   if (params.empty()) (at / "tune").fail("selects no gain to tune", "[]");
-  return GainsSpace(ParameterSpace(params, at), base, per_joint);
+  return GainsSpace(ParameterSpace(params, at), base, spec.per_joint);
 }
 
 SpaceSpec space_spec(const GainsSpace& s) {

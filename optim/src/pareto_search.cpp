@@ -104,9 +104,9 @@ json metrics_json(const CostBreakdown& b) {
   return runs;
 }
 
-std::map<std::string, double> objective_values(const ParetoJob& job, const std::vector<double>& o) {
-  std::map<std::string, double> values;
-  for (std::size_t k = 0; k < job.objectives.size(); ++k) values[to_string(job.objectives[k])] = o[k];
+ObjectiveValues objective_values(const ParetoJob& job, const std::vector<double>& o) {
+  ObjectiveValues values;
+  for (std::size_t k = 0; k < job.objectives.size(); ++k) values[job.objectives[k]] = o[k];
   return values;
 }
 
@@ -450,6 +450,44 @@ MoState mo_search(int dim, int nobj, const MoBatch& batch, const ParetoSearchOpt
   return snapshot();
 }
 
+namespace {
+
+/// The first population of controller k: the paper gains and uniform points from the job's seed.
+std::vector<Eigen::VectorXd> first_population(const ParetoJob& job, const GainsSpace& space, std::size_t k) {
+  std::vector<Eigen::VectorXd> first = {space.space().to_unit(space.extract(space.base()))};
+  std::mt19937_64 rng(job.search.seed + k);
+  for (int i = 1; i < job.search.population; ++i) {
+    Eigen::VectorXd u(space.size());
+    for (int d = 0; d < space.size(); ++d) u[d] = uniform01(rng);
+    first.push_back(u);
+  }
+  return first;
+}
+
+/// The search state of a checkpoint taken mid-controller (its archive's points evaluated again),
+/// moved out of `cp`; none if the checkpoint is between controllers.
+std::optional<MoState> resumed_state(ParetoCheckpoint& cp, const MoBatch& batch) {
+  if (cp.population_u.empty()) return std::nullopt;
+  MoState resume;
+  resume.generation = cp.generation;
+  resume.evaluations = cp.evaluations;
+  resume.population_u = cp.population_u;
+  resume.population_f = cp.population_f;
+  std::vector<Eigen::VectorXd> us;
+  for (const auto& u : cp.archive_u) us.push_back(as_vector(u));
+  if (!us.empty()) {
+    Evaluator again(batch);
+    again.evaluate(us);
+    resume.archive = again.archive;
+  }
+  cp.population_u.clear();
+  cp.population_f.clear();
+  cp.archive_u.clear();
+  return resume;
+}
+
+}  // namespace
+
 ParetoResult run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& marks, ParetoHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
   const ScenarioSet set(job.scenarios, CostWeights{}, Aggregation::mean, job.source, job.threads);
@@ -474,32 +512,8 @@ ParetoResult run_pareto(const ParetoJob& job, const std::vector<ParetoMark>& mar
     const GainsSpace& space = job.spaces[k];
     const int dim = space.size();
     const MoBatch batch = scenario_batch(job, space, set);
-    // the first population: the paper gains and uniform points from the job's seed
-    std::vector<Eigen::VectorXd> first = {space.space().to_unit(space.extract(space.base()))};
-    std::mt19937_64 rng(job.search.seed + k);
-    for (int i = 1; i < job.search.population; ++i) {
-      Eigen::VectorXd u(dim);
-      for (int d = 0; d < dim; ++d) u[d] = uniform01(rng);
-      first.push_back(u);
-    }
-    std::optional<MoState> resume;
-    if (!cp.population_u.empty()) {  // resumed mid-controller; the archive's points evaluated again
-      resume.emplace();
-      resume->generation = cp.generation;
-      resume->evaluations = cp.evaluations;
-      resume->population_u = cp.population_u;
-      resume->population_f = cp.population_f;
-      std::vector<Eigen::VectorXd> us;
-      for (const auto& u : cp.archive_u) us.push_back(as_vector(u));
-      if (!us.empty()) {
-        Evaluator again(batch);
-        again.evaluate(us);
-        resume->archive = again.archive;
-      }
-      cp.population_u.clear();
-      cp.population_f.clear();
-      cp.archive_u.clear();
-    }
+    const std::vector<Eigen::VectorXd> first = first_population(job, space, k);
+    const std::optional<MoState> resume = resumed_state(cp, batch);
     const auto checkpoint = [&](const MoState& st) {
       if (!hooks.on_checkpoint) return;
       ParetoCheckpoint c = cp;

@@ -215,6 +215,28 @@ void evaluate_outcome(const JobConfig& job, const ScenarioSet& set, JobOutcome& 
   }
 }
 
+namespace {
+
+/// Where a run starts: the start gains before any stage, or the checkpoint it resumes (which must
+/// fit the job's space and pipeline).
+Checkpoint first_checkpoint(const JobConfig& job, const JobOutcome& out, const std::optional<Checkpoint>& resume) {
+  const GainsSpace& space = job.space;
+  Checkpoint cp;
+  cp.best_u = space.space().to_unit(space.extract(out.start));  // in the box: the space checks it
+  cp.best_cost = out.before.total;
+  if (!resume) return cp;
+  cp = *resume;
+  if (cp.best_u.size() != space.size())
+    throw InputError("checkpoint: best_u has " + std::to_string(cp.best_u.size()) + " entries, the space has " +
+                     std::to_string(space.size()));
+  if (cp.stage > static_cast<int>(job.pipeline.size()))
+    throw InputError("checkpoint: stage " + std::to_string(cp.stage) + " is beyond the pipeline's " +
+                     std::to_string(job.pipeline.size()) + " stages");
+  return cp;
+}
+
+}  // namespace
+
 JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
   auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
@@ -238,18 +260,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   out.start = space.base();
   out.before = set.evaluate(out.start);
 
-  Checkpoint cp;
-  cp.best_u = space.space().to_unit(space.extract(out.start));  // in the box: the space checks it
-  cp.best_cost = out.before.total;
-  if (hooks.resume) {
-    cp = *hooks.resume;
-    if (cp.best_u.size() != space.size())
-      throw InputError("checkpoint: best_u has " + std::to_string(cp.best_u.size()) +
-                       " entries, the space has " + std::to_string(space.size()));
-    if (cp.stage > static_cast<int>(job.pipeline.size()))
-      throw InputError("checkpoint: stage " + std::to_string(cp.stage) + " is beyond the pipeline's " +
-                       std::to_string(job.pipeline.size()) + " stages");
-  }
+  Checkpoint cp = first_checkpoint(job, out, hooks.resume);
   const double seconds_offset = cp.seconds;
 
   for (int s = cp.stage; s < static_cast<int>(job.pipeline.size()); ++s) {

@@ -314,13 +314,31 @@ struct ControllerFront {
   int generations = 0;
 };
 
+/// A point's objective values as results record them: the job's objectives only.
+struct ObjectiveValues {
+  std::optional<double> tracking, chattering, effort;
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("tracking", s.tracking);
+    a("chattering", s.chattering);
+    a("effort", s.effort);
+  }
+  template <class S>
+  static auto& of(S& s, Criterion c) {
+    return c == Criterion::tracking ? s.tracking : c == Criterion::chattering ? s.chattering : s.effort;
+  }
+  std::optional<double>& operator[](Criterion c) { return of(*this, c); }
+  const std::optional<double>& operator[](Criterion c) const { return of(*this, c); }
+};
+
 /// One point as a result records it: parameters, gains, objectives (by name), feasibility,
 /// violation, the per-scenario metrics, and the held-out ones when the job has them; a front point
 /// also its index.
 struct ParetoPointRecord {
   std::map<std::string, double> parameters;
   Gains gains;
-  std::map<std::string, double> objectives;
+  ObjectiveValues objectives;
   bool feasible = false;
   double violation = 0;
   nlohmann::json scenarios;  ///< per scenario: status, reason, t_end, metrics
@@ -367,7 +385,7 @@ struct EpsilonRecord {
 struct MarkRecord {
   std::string label;
   Gains gains;
-  std::map<std::string, double> objectives;
+  ObjectiveValues objectives;
   bool feasible = false;
   double violation = 0;
   nlohmann::json scenarios;
