@@ -133,7 +133,7 @@ json per_gains_json(const std::vector<RobustnessSummary>& summaries, const Label
   json per_gains = json::array();
   const json drawn = sample_draws_json(set.scenarios);
   for (std::size_t g = 0; g < summaries.size(); ++g) {
-    json runs = to_json(costs[g]).at("scenarios");
+    json runs = scenario_costs_json(costs[g]);
     for (std::size_t i = 0, d = 0; i < runs.size(); ++i)
       if (set.scenarios[i].sample) runs[i]["drawn"] = drawn[d++];
     json entry = to_json(summaries[g]);

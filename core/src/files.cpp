@@ -17,7 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "smctune/json_io.hpp"
+#include "smctune/where.hpp"
 
 namespace smctune {
 namespace {

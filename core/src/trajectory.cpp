@@ -338,20 +338,20 @@ Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, con
       throw InputError(where + "the path leaves the workspace at t = " + num(t) + " s (p = " +
                        vec3_str(p) + " m)");
     const SingularityMeasures m = singularity_measures(model, q);
-    const auto at = [&] { return " at t = " + num(t) + " s (p = " + vec3_str(p) + " m)"; };
+    const auto when = [&] { return " at t = " + num(t) + " s (p = " + vec3_str(p) + " m)"; };
     if (m.wrist < spec.min_sin_wrist)
       throw InputError(where + "the path passes near the wrist singularity (joint 5, |sin q5| = " +
                        num(m.wrist, "%.3g") + " < min_sin_wrist " + num(spec.min_sin_wrist) + ")" +
-                       at());
+                       when());
     if (m.elbow < spec.min_sin_elbow)
       throw InputError(where + "the path passes near the elbow singularity (joint 3, |sin q3| = " +
                        num(m.elbow, "%.3g") + " < min_sin_elbow " + num(spec.min_sin_elbow) + ")" +
-                       at());
+                       when());
     if (m.shoulder < spec.min_shoulder_distance)
       throw InputError(where +
                        "the path passes near the shoulder singularity (wrist point " +
                        num(m.shoulder, "%.3g") + " m from the base axis < min_shoulder_distance " +
-                       num(spec.min_shoulder_distance) + " m)" + at());
+                       num(spec.min_shoulder_distance) + " m)" + when());
     ref.q_ik[k] = q;
     q_prev = q;
   }

@@ -83,10 +83,9 @@ ParetoJob resolve_pareto_job(const ParetoSpec& s, const Where& at) {
     (at / "reference" / to_string(c)).check_range(v, 0, 1e9, true);
     j.reference.push_back(v);
   }
-  for (const auto& [name, v] : s.reference)
-    if (std::find_if(j.objectives.begin(), j.objectives.end(), [&](Criterion c) { return name == to_string(c); }) ==
-        j.objectives.end())
-      (at / "reference" / name).fail("is not one of the job's objectives", v);
+  for (const auto& entry : s.reference)
+    if (std::none_of(j.objectives.begin(), j.objectives.end(), [&](Criterion c) { return entry.first == to_string(c); }))
+      (at / "reference" / entry.first).fail("is not one of the job's objectives", entry.second);
 
   j.constraints = s.constraints;
   j.constraints.validate(at / "constraints");

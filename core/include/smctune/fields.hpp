@@ -20,12 +20,18 @@
 // a std::vector or std::array of any of these (a JSON array), a std::map<std::string, T> (a JSON object), a
 // std::variant (below), a JSON value kept as it is, or std::optional of one of these (written only
 // when set, read only when present). A type of another module adds read_value/write_value
-// overloads (ModelSpec, Algorithm), which win over the generic readers. a.required("key", v) is a
-// key even config files must give; a("key", only_if(cond, v, why)) a key allowed only when `cond`
-// (fields listed before it decide); a.group("key", f) puts fields of the same struct into a nested
-// JSON object. Unknown keys are rejected naming the allowed ones; with Presence::required (result
-// files) every key but the std::optional ones must be there. Every message names a Where (the file
-// and the JSON path).
+// overloads (Gains, ModelSpec, a parameter set's DH columns), which win over the generic readers.
+// a.required("key", v) is a key even config files must give; a("key", only_if(cond, v, why)) a key
+// allowed only when `cond` (fields listed before it decide); a.group("key", f) puts fields of the
+// same struct into a nested JSON object; `if (Archive::kReading || cond) a("key", v);` writes a key
+// only when `cond` (a value kept out of files while it has its default); a.allow("key") accepts a
+// key nobody reads (a note). Unknown keys are rejected naming the allowed ones; with
+// Presence::required (result files, read_record) every key but the std::optional ones must be
+// there. Every message names a Where (the file and the JSON path).
+//
+// Results are structs too (TunedResult, SeedSummary, ParetoResult, PickedPoint, the checkpoint
+// files): their writers and `smctune verify` go through the same lists, so a field added to one is
+// written, read back and compared with no other edit (tests/test_verify.cpp checks every field).
 //
 // A variant's alternatives are structs that each name their tag, and all name the same key:
 //   struct Uniform { static constexpr const char* kVariantKey = "distribution", *kTag = "uniform"; ... };

@@ -28,25 +28,60 @@ enum class GainDomain {
   one_to_two,    ///< in (1, 2) (NFTSMC's derivative exponent)
 };
 
+/// A gain's description, built by name (gain_spec(...).joint_wise().log_bounds(...)...).
 struct GainSpec {
-  const char* key;      ///< the gains-file key, e.g. "K1"
-  bool per_joint;       ///< a value per joint (one number or six in a file), or one number
-  double standard;      ///< the default: the paper's value, or a documented choice
-  GainDomain domain;
-  const char* meaning;  ///< one line, with units
+  const char* key = "";       ///< the gains-file key, e.g. "K1"
+  bool per_joint = false;     ///< a value per joint (one number or six in a file), or one number
+  double standard = 0;        ///< the default: the paper's value, or a documented choice
+  GainDomain domain = GainDomain::positive;
+  const char* meaning = "";   ///< one line, with units
   // default tuning space
-  bool tuned;           ///< tuned by default
-  double lower, upper;  ///< default bounds, inside the domain
-  bool log_scale;
-  const char* why_lower;
-  const char* why_upper;
+  bool tuned = false;         ///< tuned by default
+  double lower = 0, upper = 0;  ///< default bounds, inside the domain
+  bool log_scale = false;
+  const char* why_lower = "";
+  const char* why_upper = "";
   /// An exponent conventionally a ratio of odd integers (m/p, k/l, p/q): results also give the
   /// nearest such ratio, and the polish stage tries the neighbouring ones.
-  bool odd_ratio;
+  bool odd_ratio = false;
   /// The upper bound's reason is the control period (K dt = 1, omega_n = 1/dt): it is stated for
   /// kBoundsPeriod and scales as (kBoundsPeriod / period)^period_power for another period; 0: none.
   int period_power = 0;
+
+  GainSpec joint_wise() const { return with([](GainSpec& g) { g.per_joint = true; }); }
+  GainSpec tuned_by_default() const { return with([](GainSpec& g) { g.tuned = true; }); }
+  GainSpec odd() const { return with([](GainSpec& g) { g.odd_ratio = true; }); }
+  GainSpec scales_with_period(int power) const { return with([=](GainSpec& g) { g.period_power = power; }); }
+  /// Default bounds on a linear or a log scale, with the reason for each.
+  GainSpec linear_bounds(double lo, double hi, const char* why_lo, const char* why_hi) const { return bounds(lo, hi, false, why_lo, why_hi); }
+  GainSpec log_bounds(double lo, double hi, const char* why_lo, const char* why_hi) const { return bounds(lo, hi, true, why_lo, why_hi); }
+
+ private:
+  template <class F>
+  GainSpec with(F f) const {
+    GainSpec g = *this;
+    f(g);
+    return g;
+  }
+  GainSpec bounds(double lo, double hi, bool log, const char* why_lo, const char* why_hi) const {
+    return with([=](GainSpec& g) {
+      g.lower = lo;
+      g.upper = hi;
+      g.log_scale = log;
+      g.why_lower = why_lo;
+      g.why_upper = why_hi;
+    });
+  }
 };
+/// A gain with its key, default, domain and meaning; the rest by name.
+inline GainSpec gain_spec(const char* key, double standard, GainDomain domain, const char* meaning) {
+  GainSpec g;
+  g.key = key;
+  g.standard = standard;
+  g.domain = domain;
+  g.meaning = meaning;
+  return g;
+}
 /// The control period the default bounds and their reasons are stated for [s].
 inline constexpr double kBoundsPeriod = 1e-3;
 

@@ -29,14 +29,29 @@ const LawDescriptor& ctc_law() {
   static const LawDescriptor law{
       "ctc", "CTC", "#0072b2",
       "the paper's eq. (33); Kd = 2 sqrt(Kp) (critical damping), Ki = 1",
-      {{"Kp", true, 100, GainDomain::positive, "proportional gain [1/s^2]", true, 0.01, 1e6, true,
-        "omega_n = 0.1 rad/s (1/T for the 10 s run): no effect within a run",
-        "omega_n = 1000 rad/s (1/dt): the sampled loop overshoots beyond omega_n dt = 1", false, 2},
-       {"Kd", true, 20, GainDomain::positive, "derivative gain [1/s]", true, 0.2, 2000, true,
-        "2 omega_n at omega_n = 1/T", "2 omega_n at omega_n = 1/dt", false, 1},
-       {"Ki", true, 1, GainDomain::non_negative, "integral gain [1/s^3]", true, 1e-3, 1e6, true,
-        "1e-3 1/s^3: the integral adds under 1e-3 T^2 |e| = 1e-4 rad/s^2 per rad of error",
-        "above Routh-Hurwitz's Ki < Kp Kd for every Kp Kd < 1e6: unstable in most of the box", false}},
+      {gain_spec("Kp", 100, GainDomain::positive,
+                "proportional gain [1/s^2]")
+           .joint_wise()
+           .log_bounds(0.01, 1e6,
+                        "omega_n = 0.1 rad/s (1/T for the 10 s run): no effect within a run",
+                        "omega_n = 1000 rad/s (1/dt): the sampled loop overshoots beyond omega_n dt = 1")
+           .tuned_by_default()
+           .scales_with_period(2),
+       gain_spec("Kd", 20, GainDomain::positive,
+                "derivative gain [1/s]")
+           .joint_wise()
+           .log_bounds(0.2, 2000,
+                        "2 omega_n at omega_n = 1/T",
+                        "2 omega_n at omega_n = 1/dt")
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("Ki", 1, GainDomain::non_negative,
+                "integral gain [1/s^3]")
+           .joint_wise()
+           .log_bounds(1e-3, 1e6,
+                        "1e-3 1/s^3: the integral adds under 1e-3 T^2 |e| = 1e-4 rad/s^2 per rad of error",
+                        "above Routh-Hurwitz's Ki < Kp Kd for every Kp Kd < 1e6: unstable in most of the box")
+           .tuned_by_default()},
       nullptr,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Ctc>(m, g); }};
   return law;

@@ -48,22 +48,48 @@ const LawDescriptor& nftsmc_law() {
       "nftsmc", "NFTSMC", "#e69f00",
       "nonsingular fast terminal SMC (Yang and Yang 2011; Feng, Yu and Man 2002); defaults ours: alpha = 1, "
       "lambda1 = 2, beta = 0.1, lambda2 = 5/3 (Feng et al.'s p/q), K1 = 20, K2 = 2 (the paper's reaching gains)",
-      {{"alpha", true, 1, GainDomain::positive, "surface gain of sig(e)^lambda1 [rad^(1-lambda1)]", true, 0.01, 100,
-        true, "alpha |e|^2 = 2.5e-5 rad at 0.05 rad: the fast term vanishes",
-        "alpha |e|^2 = 0.25 rad at 0.05 rad: five times the linear term, which it then replaces", false},
-       {"lambda1", false, 2, GainDomain::above_one, "exponent of the fast term", true, 2, 3, false,
-        "kept above lambda2's range (the law needs lambda1 > lambda2)",
-        "|e|^3 <= 1.25e-4 at the run's largest error (0.05 rad): the term vanishes", false},
-       {"beta", true, 0.1, GainDomain::positive, "surface gain of sig(de)^lambda2 [s^lambda2 rad^(1-lambda2)]", true,
-        1e-3, 10, true, "on the surface |de| = (|e|/beta)^(1/lambda2) = 50 rad/s at 0.05 rad: beyond the speed bound",
-        "on the surface |de| = 0.04 rad/s at 0.05 rad: slower than the path itself", false},
-       {"lambda2", false, 5.0 / 3.0, GainDomain::one_to_two, "exponent p/q of the terminal derivative term", true,
-        1.05, 1.95, false, "the nonsingular surface needs 1 < p/q: 0.05 from the singular end",
-        "and p/q < 2: 0.05 from the end where the equivalent control loses its continuity", true},
-       {"K1", true, 20, GainDomain::positive, "reaching-law linear gain [1/s]", true, 0.1, 1000, true, law_detail::kSlowest,
-        law_detail::kSampled, false, 1},
-       {"K2", true, 2, GainDomain::positive, "reaching-law switching gain [rad/s^2]", true, 1e-3, 200, true,
-        law_detail::kNegligibleK2, law_detail::kSaturatingK2, false}},
+      {gain_spec("alpha", 1, GainDomain::positive,
+                "surface gain of sig(e)^lambda1 [rad^(1-lambda1)]")
+           .joint_wise()
+           .log_bounds(0.01, 100,
+                        "alpha |e|^2 = 2.5e-5 rad at 0.05 rad: the fast term vanishes",
+                        "alpha |e|^2 = 0.25 rad at 0.05 rad: five times the linear term, which it then replaces")
+           .tuned_by_default(),
+       gain_spec("lambda1", 2, GainDomain::above_one,
+                "exponent of the fast term")
+           .linear_bounds(2, 3,
+                        "kept above lambda2's range (the law needs lambda1 > lambda2)",
+                        "|e|^3 <= 1.25e-4 at the run's largest error (0.05 rad): the term vanishes")
+           .tuned_by_default(),
+       gain_spec("beta", 0.1, GainDomain::positive,
+                "surface gain of sig(de)^lambda2 [s^lambda2 rad^(1-lambda2)]")
+           .joint_wise()
+           .log_bounds(1e-3, 10,
+                        "on the surface |de| = (|e|/beta)^(1/lambda2) = 50 rad/s at 0.05 rad: beyond the speed bound",
+                        "on the surface |de| = 0.04 rad/s at 0.05 rad: slower than the path itself")
+           .tuned_by_default(),
+       gain_spec("lambda2", 5.0 / 3.0, GainDomain::one_to_two,
+                "exponent p/q of the terminal derivative term")
+           .linear_bounds(1.05, 1.95,
+                        "the nonsingular surface needs 1 < p/q: 0.05 from the singular end",
+                        "and p/q < 2: 0.05 from the end where the equivalent control loses its continuity")
+           .tuned_by_default()
+           .odd(),
+       gain_spec("K1", 20, GainDomain::positive,
+                "reaching-law linear gain [1/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        law_detail::kSlowest,
+                        law_detail::kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("K2", 2, GainDomain::positive,
+                "reaching-law switching gain [rad/s^2]")
+           .joint_wise()
+           .log_bounds(1e-3, 200,
+                        law_detail::kNegligibleK2,
+                        law_detail::kSaturatingK2)
+           .tuned_by_default()},
       &check,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Nftsmc>(m, g); }};
   return law;

@@ -30,12 +30,29 @@ class SmcErl final : public law_detail::ModelBasedController {
 const LawDescriptor& smc_erl_law() {
   static const LawDescriptor law{
       "smc-erl", "SMC-ERL", "#d55e00", "the paper's eq. (34) and gains K3 = 5, K1 = 20, K2 = 2",
-      {{"K3", true, 5, GainDomain::positive, "sliding-surface slope [1/s]", true, 0.1, 1000, true, law_detail::kSlowest,
-        law_detail::kSampled, false, 1},
-       {"K1", true, 20, GainDomain::positive, "reaching-law linear gain [1/s]", true, 0.1, 1000, true,
-        law_detail::kSlowest, law_detail::kSampled, false, 1},
-       {"K2", true, 2, GainDomain::positive, "reaching-law switching gain [rad/s^2]", true, 1e-3, 200, true,
-        law_detail::kNegligibleK2, law_detail::kSaturatingK2, false}},
+      {gain_spec("K3", 5, GainDomain::positive,
+                "sliding-surface slope [1/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        law_detail::kSlowest,
+                        law_detail::kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("K1", 20, GainDomain::positive,
+                "reaching-law linear gain [1/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        law_detail::kSlowest,
+                        law_detail::kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("K2", 2, GainDomain::positive,
+                "reaching-law switching gain [rad/s^2]")
+           .joint_wise()
+           .log_bounds(1e-3, 200,
+                        law_detail::kNegligibleK2,
+                        law_detail::kSaturatingK2)
+           .tuned_by_default()},
       nullptr,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<SmcErl>(m, g); }};
   return law;

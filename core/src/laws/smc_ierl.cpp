@@ -57,31 +57,67 @@ const LawDescriptor& smc_ierl_law() {
       "smc-ierl", "SMC-IERL", "#009e73",
       "the paper's eqs. (4), (22), (23), (28) and gains (mu1 = 1, mu2 = 3, m/p = 7/5, k/l = 5/7, K1 = 20, "
       "K2 = 2, Delta = 0.5, alpha/beta = 4); eps: ours",
-      {{"mu1", true, 1, GainDomain::positive, "surface gain of sig(e)^(m/p) [rad^(1-m/p)/s]", true, 0.1, 1000, true,
-        kSlowest, kSampled, false, 1},
-       {"mu2", true, 3, GainDomain::positive, "surface gain of sig(e)^(k/l) [rad^(1-k/l)/s]", true, 0.1, 1000, true,
-        kSlowest, kSampled, false, 1},
-       {"m_over_p", false, 7.0 / 5.0, GainDomain::above_one, "exponent m/p of the fast term", true, 1.05, 3, false,
-        "m/p -> 1 merges the term with the linear one: not distinguishable below 1.05",
-        "|e|^3 <= 1.25e-4 at the run's largest error (0.05 rad): the term vanishes", true},
-       {"k_over_l", false, 5.0 / 7.0, GainDomain::unit_open, "exponent k/l of the terminal term", true, 0.2, 0.95, false,
-        "|e|^0.2 is nearly sign(e) (0.55 at 0.05 rad, 0.25 at 1 mrad): a switching surface",
-        "k/l -> 1 merges the term with the linear one: not distinguishable above 0.95", true},
-       {"K1", true, 20, GainDomain::positive, "reaching-law linear gain [1/s]", true, 0.1, 1000, true, kSlowest,
-        kSampled, false, 1},
-       {"K2", true, 2, GainDomain::positive, "reaching-law saturated gain [rad/s^2]", true, 1e-3, 200, true,
-        law_detail::kNegligibleK2, law_detail::kSaturatingK2, false},
-       {"Delta", false, 0.5, GainDomain::positive, "boundary-layer parameter: phi = Delta^(alpha/beta) [rad/s]", true,
-        0.1, 1, true,
-        "phi = Delta^4 = 1e-4 rad/s (alpha/beta = 4): thinner than one sample's change of s, sat acts as sign",
-        "phi = Delta^4 = 1 rad/s: wider than the largest |s| of a run (0.37 rad/s), sat is linear everywhere",
-        false},
-       {"alpha_over_beta", false, 4, GainDomain::above_one, "boundary-layer exponent alpha/beta", false, 1.05, 6,
-        false, "only h = 1/Delta^(alpha/beta) enters the law: not tuned by default (Delta is)",
-        "only h = 1/Delta^(alpha/beta) enters the law: not tuned by default (Delta is)", false},
-       {"eps", false, 1e-3, GainDomain::positive, "floor of |e| in the singular derivative term [rad]", false, 1e-5,
-        0.1, true, "regularisation far below the run's errors", "the regularisation reaches the run's errors",
-        false}},
+      {gain_spec("mu1", 1, GainDomain::positive,
+                "surface gain of sig(e)^(m/p) [rad^(1-m/p)/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        kSlowest,
+                        kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("mu2", 3, GainDomain::positive,
+                "surface gain of sig(e)^(k/l) [rad^(1-k/l)/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        kSlowest,
+                        kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("m_over_p", 7.0 / 5.0, GainDomain::above_one,
+                "exponent m/p of the fast term")
+           .linear_bounds(1.05, 3,
+                        "m/p -> 1 merges the term with the linear one: not distinguishable below 1.05",
+                        "|e|^3 <= 1.25e-4 at the run's largest error (0.05 rad): the term vanishes")
+           .tuned_by_default()
+           .odd(),
+       gain_spec("k_over_l", 5.0 / 7.0, GainDomain::unit_open,
+                "exponent k/l of the terminal term")
+           .linear_bounds(0.2, 0.95,
+                        "|e|^0.2 is nearly sign(e) (0.55 at 0.05 rad, 0.25 at 1 mrad): a switching surface",
+                        "k/l -> 1 merges the term with the linear one: not distinguishable above 0.95")
+           .tuned_by_default()
+           .odd(),
+       gain_spec("K1", 20, GainDomain::positive,
+                "reaching-law linear gain [1/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        kSlowest,
+                        kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("K2", 2, GainDomain::positive,
+                "reaching-law saturated gain [rad/s^2]")
+           .joint_wise()
+           .log_bounds(1e-3, 200,
+                        law_detail::kNegligibleK2,
+                        law_detail::kSaturatingK2)
+           .tuned_by_default(),
+       gain_spec("Delta", 0.5, GainDomain::positive,
+                "boundary-layer parameter: phi = Delta^(alpha/beta) [rad/s]")
+           .log_bounds(0.1, 1,
+                        "phi = Delta^4 = 1e-4 rad/s (alpha/beta = 4): thinner than one sample's change of s, sat acts as sign",
+                        "phi = Delta^4 = 1 rad/s: wider than the largest |s| of a run (0.37 rad/s), sat is linear everywhere")
+           .tuned_by_default(),
+       gain_spec("alpha_over_beta", 4, GainDomain::above_one,
+                "boundary-layer exponent alpha/beta")
+           .linear_bounds(1.05, 6,
+                        "only h = 1/Delta^(alpha/beta) enters the law: not tuned by default (Delta is)",
+                        "only h = 1/Delta^(alpha/beta) enters the law: not tuned by default (Delta is)"),
+       gain_spec("eps", 1e-3, GainDomain::positive,
+                "floor of |e| in the singular derivative term [rad]")
+           .log_bounds(1e-5, 0.1,
+                        "regularisation far below the run's errors",
+                        "the regularisation reaches the run's errors")},
       &check,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<SmcIerl>(m, g); }};
   return law;

@@ -44,15 +44,29 @@ const LawDescriptor& stsmc_law() {
       "super-twisting (Levant 1993; Moreno and Osorio 2012); defaults ours: lambda = 5 as SMC-ERL's K3, "
       "k1 = 1.5 sqrt(L) = 15, k2 = 1.1 L = 110 for L = 100 rad/s^3 (the differentiator's pairing: no guarantee "
       "for the controller, which asks for about k1 >= 9.2 sqrt(L) at k2 = 1.1 L)",
-      {{"lambda", true, 5, GainDomain::positive, "sliding-surface slope [1/s]", true, 0.1, 1000, true, law_detail::kSlowest,
-        law_detail::kSampled, false, 1},
-       {"k1", true, 15, GainDomain::positive, "super-twisting proportional gain [rad^(1/2)/s^(3/2)]", true, 0.1, 1000,
-        true, "k1 |s|^(1/2) below 0.01 rad/s^2 at |s| = 0.01 rad/s: no effect",
-        "k1 |s|^(1/2) = 224 rad/s^2 at |s| = 0.05 rad/s: the term alone saturates joint 2 (180 rad/s^2)", false},
-       {"k2", true, 110, GainDomain::positive, "super-twisting integral gain [rad/s^3]", true, 0.1, 1e5, true,
-        "k2 T = 1 rad/s^2 over the whole 10 s run: the integral has no effect",
-        "k2 dt = 100 rad/s^2 per 1 ms sample: the integral crosses joint 2's whole authority in two samples",
-        false, 1}},
+      {gain_spec("lambda", 5, GainDomain::positive,
+                "sliding-surface slope [1/s]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        law_detail::kSlowest,
+                        law_detail::kSampled)
+           .tuned_by_default()
+           .scales_with_period(1),
+       gain_spec("k1", 15, GainDomain::positive,
+                "super-twisting proportional gain [rad^(1/2)/s^(3/2)]")
+           .joint_wise()
+           .log_bounds(0.1, 1000,
+                        "k1 |s|^(1/2) below 0.01 rad/s^2 at |s| = 0.01 rad/s: no effect",
+                        "k1 |s|^(1/2) = 224 rad/s^2 at |s| = 0.05 rad/s: the term alone saturates joint 2 (180 rad/s^2)")
+           .tuned_by_default(),
+       gain_spec("k2", 110, GainDomain::positive,
+                "super-twisting integral gain [rad/s^3]")
+           .joint_wise()
+           .log_bounds(0.1, 1e5,
+                        "k2 T = 1 rad/s^2 over the whole 10 s run: the integral has no effect",
+                        "k2 dt = 100 rad/s^2 per 1 ms sample: the integral crosses joint 2's whole authority in two samples")
+           .tuned_by_default()
+           .scales_with_period(1)},
       nullptr,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Stsmc>(m, g); }};
   return law;

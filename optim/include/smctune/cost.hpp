@@ -177,6 +177,8 @@ struct CostBreakdown {
   std::vector<ScenarioCost> scenarios;  ///< in spec order
 };
 nlohmann::json to_json(const CostBreakdown& cost);
+/// Its "scenarios": per scenario the label, the terms, status, reason, t_end and metrics.
+nlohmann::json scenario_costs_json(const CostBreakdown& cost);
 
 /// Prepared scenarios (references built once) and the evaluation of gains on them.
 class ScenarioSet {
