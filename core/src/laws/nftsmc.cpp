@@ -75,21 +75,8 @@ const LawDescriptor& nftsmc_law() {
                         "and p/q < 2: 0.05 from the end where the equivalent control loses its continuity")
            .tuned_by_default()
            .odd(),
-       gain_spec("K1", 20, GainDomain::positive,
-                "reaching-law linear gain [1/s]")
-           .joint_wise()
-           .log_bounds(0.1, 1000,
-                        law_detail::kSlowest,
-                        law_detail::kSampled)
-           .tuned_by_default()
-           .scales_with_period(1),
-       gain_spec("K2", 2, GainDomain::positive,
-                "reaching-law switching gain [rad/s^2]")
-           .joint_wise()
-           .log_bounds(1e-3, 200,
-                        law_detail::kNegligibleK2,
-                        law_detail::kSaturatingK2)
-           .tuned_by_default()},
+       law_detail::rate_gain("K1", 20, "reaching-law linear gain [1/s]"),
+       law_detail::switching_gain("K2", 2, "reaching-law switching gain [rad/s^2]")},
       &check,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Nftsmc>(m, g); }};
   return law;

@@ -30,29 +30,9 @@ class SmcErl final : public law_detail::ModelBasedController {
 const LawDescriptor& smc_erl_law() {
   static const LawDescriptor law{
       "smc-erl", "SMC-ERL", "#d55e00", "the paper's eq. (34) and gains K3 = 5, K1 = 20, K2 = 2",
-      {gain_spec("K3", 5, GainDomain::positive,
-                "sliding-surface slope [1/s]")
-           .joint_wise()
-           .log_bounds(0.1, 1000,
-                        law_detail::kSlowest,
-                        law_detail::kSampled)
-           .tuned_by_default()
-           .scales_with_period(1),
-       gain_spec("K1", 20, GainDomain::positive,
-                "reaching-law linear gain [1/s]")
-           .joint_wise()
-           .log_bounds(0.1, 1000,
-                        law_detail::kSlowest,
-                        law_detail::kSampled)
-           .tuned_by_default()
-           .scales_with_period(1),
-       gain_spec("K2", 2, GainDomain::positive,
-                "reaching-law switching gain [rad/s^2]")
-           .joint_wise()
-           .log_bounds(1e-3, 200,
-                        law_detail::kNegligibleK2,
-                        law_detail::kSaturatingK2)
-           .tuned_by_default()},
+      {law_detail::rate_gain("K3", 5, "sliding-surface slope [1/s]"),
+       law_detail::rate_gain("K1", 20, "reaching-law linear gain [1/s]"),
+       law_detail::switching_gain("K2", 2, "reaching-law switching gain [rad/s^2]")},
       nullptr,
       [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<SmcErl>(m, g); }};
   return law;

@@ -95,13 +95,7 @@ const LawDescriptor& smc_ierl_law() {
                         kSampled)
            .tuned_by_default()
            .scales_with_period(1),
-       gain_spec("K2", 2, GainDomain::positive,
-                "reaching-law saturated gain [rad/s^2]")
-           .joint_wise()
-           .log_bounds(1e-3, 200,
-                        law_detail::kNegligibleK2,
-                        law_detail::kSaturatingK2)
-           .tuned_by_default(),
+       law_detail::switching_gain("K2", 2, "reaching-law saturated gain [rad/s^2]"),
        gain_spec("Delta", 0.5, GainDomain::positive,
                 "boundary-layer parameter: phi = Delta^(alpha/beta) [rad/s]")
            .log_bounds(0.1, 1,

@@ -44,14 +44,7 @@ const LawDescriptor& stsmc_law() {
       "super-twisting (Levant 1993; Moreno and Osorio 2012); defaults ours: lambda = 5 as SMC-ERL's K3, "
       "k1 = 1.5 sqrt(L) = 15, k2 = 1.1 L = 110 for L = 100 rad/s^3 (the differentiator's pairing: no guarantee "
       "for the controller, which asks for about k1 >= 9.2 sqrt(L) at k2 = 1.1 L)",
-      {gain_spec("lambda", 5, GainDomain::positive,
-                "sliding-surface slope [1/s]")
-           .joint_wise()
-           .log_bounds(0.1, 1000,
-                        law_detail::kSlowest,
-                        law_detail::kSampled)
-           .tuned_by_default()
-           .scales_with_period(1),
+      {law_detail::rate_gain("lambda", 5, "sliding-surface slope [1/s]"),
        gain_spec("k1", 15, GainDomain::positive,
                 "super-twisting proportional gain [rad^(1/2)/s^(3/2)]")
            .joint_wise()
