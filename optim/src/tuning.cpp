@@ -141,9 +141,9 @@ std::map<std::string, double> parameter_values(const GainsSpace& space, const Ei
 Eigen::VectorXd parameters_from_values(const std::map<std::string, double>& values, const GainsSpace& space,
                                        const Where& at) {
   const std::vector<Parameter>& params = space.space().parameters();
-  for (const auto& [name, v] : values)
-    if (std::none_of(params.begin(), params.end(), [&](const Parameter& p) { return p.name == name; }))
-      (at / name).fail("is not a parameter of the job's space", v);
+  for (const auto& value : values)
+    if (std::none_of(params.begin(), params.end(), [&](const Parameter& p) { return p.name == value.first; }))
+      (at / value.first).fail("is not a parameter of the job's space", value.second);
   Eigen::VectorXd x(space.size());
   for (int i = 0; i < space.size(); ++i) {
     const std::string& name = params[static_cast<std::size_t>(i)].name;
