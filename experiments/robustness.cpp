@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "figures.hpp"
 #include "smctune/files.hpp"
+#include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/provenance.hpp"
 #include "smctune/ranks.hpp"
@@ -127,22 +128,18 @@ LabelledGains labelled_gains(const std::vector<std::string>& files) {
 }
 
 /// The result's entry of each gains: its summary, gains, file and runs (with their drawn values).
-json per_gains_json(const std::vector<RobustnessSummary>& summaries, const LabelledGains& gains,
-                    const std::vector<std::string>& files, const std::vector<CostBreakdown>& costs,
-                    const RobustnessSet& set) {
-  json per_gains = json::array();
+std::vector<RobustnessReport::Entry> per_gains(const std::vector<RobustnessSummary>& summaries, const LabelledGains& gains,
+                                               const std::vector<std::string>& files,
+                                               const std::vector<CostBreakdown>& costs, const RobustnessSet& set) {
+  std::vector<RobustnessReport::Entry> entries;
   const json drawn = sample_draws_json(set.scenarios);
   for (std::size_t g = 0; g < summaries.size(); ++g) {
     json runs = scenario_costs_json(costs[g]);
     for (std::size_t i = 0, d = 0; i < runs.size(); ++i)
       if (set.scenarios[i].sample) runs[i]["drawn"] = drawn[d++];
-    json entry = to_json(summaries[g]);
-    entry["gains"] = to_json(gains.gains[g]);
-    entry["file"] = files[g];
-    entry["scenarios"] = runs;
-    per_gains.push_back(entry);
+    entries.push_back({summaries[g], gains.gains[g], files[g], runs});
   }
-  return per_gains;
+  return entries;
 }
 
 /// The summaries as a table on stdout.
@@ -185,16 +182,15 @@ int run_robustness(const RobustnessArgs& args) {
   for (std::size_t g = 0; g < gains.gains.size(); ++g)
     summaries.push_back(summarise_robustness(gains.labels[g], costs[g], set));
   const std::size_t total_runs = gains.gains.size() * scenarios.size();
-  json result = {{"study", "robustness"},
-                 {"set", to_json(set)},
-                 {"gains", per_gains_json(summaries, gains, args.gains_files, costs, set)},
-                 {"threads", threads},
-                 {"ranks", rank_count()},
-                 {"timings", {{"setup_seconds", setup}, {"evaluation_seconds", seconds},
-                              {"runs_per_second", seconds > 0 ? static_cast<double>(total_runs) / seconds : 0.0}}},
-                 {"provenance", provenance()}};
+  RobustnessReport result;
+  result.set = set;
+  result.gains = per_gains(summaries, gains, args.gains_files, costs, set);
+  result.threads = threads;
+  result.ranks = rank_count();
+  result.timings = {setup, seconds, seconds > 0 ? static_cast<double>(total_runs) / seconds : 0.0};
+  result.provenance = provenance();
   OutputSet files;
-  files.add(result_file, dump_json(result, result_file) + "\n");
+  files.add(result_file, dump_json(to_json_fields(result), result_file) + "\n");
   files.add(runs_file, runs_csv(gains.labels, costs));
   files.add(summary_file, summary_csv(summaries));
   files.add(script_file, figure_script(set.name, summaries));

@@ -131,17 +131,12 @@ RobustnessSummary summarise_robustness(const std::string& label, const CostBreak
   return s;
 }
 
-json to_json(const RobustnessSummary& s) {
+json write_value(MetricsByName<const std::vector<MetricSummary>> f) {
   json metrics = json::object();
-  for (const MetricSummary& m : s.metrics)
-    metrics[m.metric] = {{"n", m.n}, {"mean", m.mean}, {"mean_ci95", {m.mean_low, m.mean_high}},
-                         {"p5", m.p5}, {"p50", m.p50}, {"p95", m.p95}, {"max", m.max}};
-  return {{"label", s.label},
-          {"runs", s.runs},
-          {"failures", s.failures},
-          {"failure_rate", s.failure_rate},
-          {"failure_rate_ci95", {s.failure_low, s.failure_high}},
-          {"metrics", metrics}};
+  for (const MetricSummary& m : f.list) metrics[m.metric] = to_json_fields(m);
+  return metrics;
 }
+
+json to_json(const RobustnessSummary& s) { return to_json_fields(s); }
 
 }  // namespace smctune
