@@ -128,12 +128,6 @@ std::string fmt(const char* format, double v) {
   return buf;
 }
 
-Gains load_gains(const std::string& path) {
-  const json doc = read_json_file(path);
-  if (doc.is_object() && doc.contains("tuned")) return gains_from_json(doc["tuned"], Where(path, "tuned"));
-  return gains_from_json(doc, path);
-}
-
 int run_laws() {
   const auto domain = [](GainDomain d) {
     switch (d) {

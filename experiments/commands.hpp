@@ -104,9 +104,6 @@ struct VerifyArgs {
 };
 int run_verify(const VerifyArgs& args);
 
-/// Reads a gains file: {"controller", "gains"} or a tuned-gains result holding such an object
-/// under "tuned".
-Gains load_gains(const std::string& path);
 
 /// Ctrl-C and SIGTERM set stop_requested() while an object lives (the flag is cleared when it is
 /// made); long commands poll it and end cleanly with what they have.

@@ -148,6 +148,12 @@ Gains gains_from_json(const json& doc, const Where& at) {
   return g;
 }
 
+Gains load_gains(const std::string& path) {
+  const json doc = read_json_file(path);
+  if (doc.is_object() && doc.contains("tuned")) return gains_from_json(doc["tuned"], Where(path, "tuned"));
+  return gains_from_json(doc, path);
+}
+
 json to_json(const Gains& g) { return write_value(g); }
 
 Gains paper_gains(const LawDescriptor& law) { return Gains(law); }

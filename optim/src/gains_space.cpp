@@ -118,11 +118,8 @@ const GainSpec& known_gain(const LawDescriptor& law, const std::string& name, co
 
 /// A list of gain names: each a gain of the law, each once.
 void check_gain_names(const LawDescriptor& law, const std::vector<std::string>& names, const Where& field) {
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    known_gain(law, names[i], field[i]);
-    if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) != names.begin() + static_cast<std::ptrdiff_t>(i))
-      field[i].fail("is listed twice", "\"" + names[i] + "\"");
-  }
+  for (std::size_t i = 0; i < names.size(); ++i) known_gain(law, names[i], field[i]);
+  check_unique(names, field);
 }
 
 /// The default bounds with the spec's moved; a bound the job moves loses the default's reason (a

@@ -48,11 +48,8 @@ ParetoJob resolve_pareto_job(const ParetoSpec& s, const Where& at) {
   const Where controllers = at / "controllers";
   if (s.controllers.empty() || s.controllers.size() > 3)
     controllers.fail("must list 1 to 3 controllers", format_json(json(s.controllers)));
-  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
-    const LawDescriptor* k = &find_law(s.controllers[i], controllers[i]);
-    if (std::find(kinds.begin(), kinds.end(), k) != kinds.end()) controllers[i].fail("is listed twice", "\"" + s.controllers[i] + "\"");
-    kinds.push_back(k);
-  }
+  for (std::size_t i = 0; i < s.controllers.size(); ++i) kinds.push_back(&find_law(s.controllers[i], controllers[i]));
+  check_unique(s.controllers, controllers);
   for (const auto& [name, space] : s.spaces)
     if (std::find(s.controllers.begin(), s.controllers.end(), name) == s.controllers.end())
       (at / "spaces" / name).fail("is not one of the job's controllers", format_json(to_json_fields(space)));
@@ -70,10 +67,7 @@ ParetoJob resolve_pareto_job(const ParetoSpec& s, const Where& at) {
     const Where objectives = at / "objectives";
     if (s.objectives->size() < 2 || s.objectives->size() > 3)
       objectives.fail("must list 2 or 3 objectives", format_json(write_any(*s.objectives)));
-    for (std::size_t i = 0; i < s.objectives->size(); ++i)
-      if (std::find(s.objectives->begin(), s.objectives->begin() + static_cast<std::ptrdiff_t>(i), (*s.objectives)[i]) !=
-          s.objectives->begin() + static_cast<std::ptrdiff_t>(i))
-        objectives[i].fail("is listed twice", std::string("\"") + to_string((*s.objectives)[i]) + "\"");
+    check_unique(*s.objectives, objectives);
     j.objectives = *s.objectives;
   }
   j.chattering_measure = s.chattering_measure;

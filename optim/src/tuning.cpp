@@ -49,8 +49,7 @@ Gains start_gains(const StartGains& s, const LawDescriptor& law, const Where& at
   }
   if (s.file == "paper") return paper_gains(law);
   try {
-    const json g = read_json_file(s.file);
-    return gains_from_json(g.is_object() && g.contains("tuned") ? g.at("tuned") : g, s.file);
+    return load_gains(s.file);
   } catch (const InputError& e) {
     at.fail(std::string("cannot use this gains file: ") + e.what(), "\"" + s.file + "\"");
   }
@@ -84,9 +83,7 @@ JobConfig resolve_job(const JobSpec& s, const Where& at) {
     const std::vector<std::uint64_t>& seeds = *s.seeds;
     if (seeds.empty() || seeds.size() > kMaxSeeds)
       (at / "seeds").fail("must list 1 to " + std::to_string(kMaxSeeds) + " seeds", format_json(json(seeds)));
-    for (std::size_t i = 0; i < seeds.size(); ++i)
-      if (std::find(seeds.begin(), seeds.begin() + static_cast<std::ptrdiff_t>(i), seeds[i]) != seeds.begin() + static_cast<std::ptrdiff_t>(i))
-        (at / "seeds")[i].fail("is listed twice", std::to_string(seeds[i]));
+    check_unique(seeds, at / "seeds");
     j.seeds = seeds;
   }
   j.threads = s.threads;

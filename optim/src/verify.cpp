@@ -65,8 +65,10 @@ void compare_recorded(const json& recorded, const json& expected, const Where& a
   }
 }
 
-VerifyReport verify_tuned_result(const json& doc, const Where& at, double rel_tol, int threads) {
-  const TunedResult recorded = read_record<TunedResult>(doc, at);
+namespace {
+
+/// verify_tuned_result of `doc`, already read as `recorded`.
+VerifyReport verify_tuned(const json& doc, const TunedResult& recorded, const Where& at, double rel_tol, int threads) {
   // the recorded job, validated as a job file would be (its start is the inline start gains)
   const JobConfig job = job_from_json(recorded.job, at / "job");
   JobConfig rerun = job;  // the thread count never changes a number
@@ -90,7 +92,6 @@ VerifyReport verify_tuned_result(const json& doc, const Where& at, double rel_to
     e.stage = static_cast<int>(i);
     e.algorithm = job.pipeline[i].algorithm;
     e.best_cost = set.evaluate(space.apply(last_x)).total;
-    e.best_parameters = parameter_values(space, last_x);
     // a polish stage's claim of a local minimum is checked by trying its moves again
     if (e.local_minimum && job.pipeline[i].algorithm != Algorithm::polish) e.local_minimum = false;
     if (e.local_minimum) {
@@ -133,6 +134,12 @@ VerifyReport verify_tuned_result(const json& doc, const Where& at, double rel_to
   return report;
 }
 
+}  // namespace
+
+VerifyReport verify_tuned_result(const json& doc, const Where& at, double rel_tol, int threads) {
+  return verify_tuned(doc, read_record<TunedResult>(doc, at), at, rel_tol, threads);
+}
+
 VerifyReport verify_seed_summary(const json& doc, const Where& at, double rel_tol, int threads) {
   const SeedSummary recorded = read_record<SeedSummary>(doc, at);
   const JobConfig job = job_from_json(recorded.job, at / "job");
@@ -147,10 +154,10 @@ VerifyReport verify_seed_summary(const json& doc, const Where& at, double rel_to
     const std::string& file = recorded.runs[i].file;  // a name in the summary's folder, no path (validate)
     const std::string path = (dir / file).string();
     const json result = read_json_file(path);
-    const VerifyReport one = verify_tuned_result(result, path, rel_tol, threads);
+    results.push_back(read_record<TunedResult>(result, path));
+    const VerifyReport one = verify_tuned(result, results.back(), path, rel_tol, threads);
     for (const std::string& m : one.mismatches) report.mismatches.push_back(file + ": " + m);
     // the run of this study's job for its seed (the thread count never changes a number)
-    results.push_back(read_record<TunedResult>(result, path));
     json recorded_job = results.back().job, expected_job = to_json(job_for_seed(job, job.seeds[i]));
     recorded_job.erase("threads");
     expected_job.erase("threads");

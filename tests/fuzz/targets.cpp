@@ -109,13 +109,9 @@ void robot(const std::uint8_t* d, std::size_t n) {
 }
 
 // simulate/compare/robustness -g FILE, pareto --mark FILE: a gains file or a result's "tuned"
-// (experiments/commands.cpp load_gains)
+// (load_gains)
 void gains(const std::uint8_t* d, std::size_t n) {
-  check_format(d, n, [](const std::string& p) {
-    const json doc = read_json_file(p);
-    if (doc.is_object() && doc.contains("tuned")) return to_json(gains_from_json(doc.at("tuned"), p + " (tuned)"));
-    return to_json(gains_from_json(doc, p));
-  });
+  check_format(d, n, [](const std::string& p) { return to_json(load_gains(p)); });
 }
 
 // simulate -e FILE, compare -e FILE

@@ -37,6 +37,7 @@
 //   struct Uniform { static constexpr const char* kVariantKey = "distribution", *kTag = "uniform"; ... };
 // {"distribution": "uniform", "min": 0, "max": 1} reads as Uniform. One alternative may be a plain
 // value (a number): a JSON value that is not an object reads as that alternative.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -461,6 +462,16 @@ T read_config(const nlohmann::json& node, const Where& where, T base) {
   read_fields(node, where, base);
   base.validate(where);
   return base;
+}
+
+/// Each entry of `list` once: the first repeat is an InputError "is listed twice" at its index,
+/// showing write_any(entry).
+template <class T>
+void check_unique(const std::vector<T>& list, const Where& at) {
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const auto before = list.begin() + static_cast<std::ptrdiff_t>(i);
+    if (std::find(list.begin(), before, list[i]) != before) at[i].fail("is listed twice", format_json(write_any(list[i])));
+  }
 }
 
 /// A record the toolkit wrote (a checkpoint, a result): every key required, then validated.

@@ -137,6 +137,8 @@ class Gains {
 void read_value(const nlohmann::json& v, const Where& at, Gains& out);
 nlohmann::json write_value(const Gains& gains);
 Gains gains_from_json(const nlohmann::json& doc, const Where& at);
+/// A gains file, or the "tuned" gains of a result (a tuned result or a picked point), validated.
+Gains load_gains(const std::string& path);
 nlohmann::json to_json(const Gains& gains);
 /// The defaults of a law (data/gains/<law>.json holds the same numbers).
 Gains paper_gains(const LawDescriptor& law);
