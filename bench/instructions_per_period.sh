@@ -16,7 +16,7 @@ trap 'rm -rf "$tmp"' EXIT
 printf '%-20s %14s %8s %9s %12s\n' benchmark instructions runs periods per_period
 for name in ${BENCHMARKS:-ctc smc_erl smc_ierl smc_ierl_adaptive smc_ierl_e_series_ideal smc_ierl_e_series smc_ierl_e_series_fractional}; do
   valgrind --tool=callgrind --callgrind-out-file="$tmp/$name.cg" \
-    '--toggle-collect=smctune::simulate(smctune::PreparedExperiment const&, smctune::Controller&, smctune::Trace&)' \
+    '--toggle-collect=smctune::simulate(smctune::PreparedExperiment const&, smctune::BasicController<smctune::UrArm>&, smctune::Trace&)' \
     "$bench" "--benchmark_filter=^run/$name\$" --benchmark_min_time=0 \
     --benchmark_out_format=json "--benchmark_out=$tmp/$name.json" >"$tmp/$name.log" 2>&1 ||
     { cat "$tmp/$name.log" >&2; exit 1; }

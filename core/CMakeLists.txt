@@ -29,6 +29,7 @@ add_library(smctune_core
   src/laws/smc_ierl.cpp
   src/laws/stsmc.cpp
   src/laws/nftsmc.cpp
+  src/arm.cpp
   src/plant.cpp
   src/mjcf.cpp
   src/mujoco_plant.cpp

@@ -62,8 +62,8 @@ smctune_cli_test(ModelReadsAShippedUrdfArm 0 CMD model --params panda --dq 0,0,0
   OUT "\"name\": \"panda_joint7\".*\"coriolis_torque\".*\"mass_matrix\"")
 smctune_cli_test(ModelTakesOneJointValuePerUrdfJoint 2 CMD model --params panda --q 0,0,0,0,0,0 ERR "--q: expected 7 comma-separated values, got 6")
 smctune_cli_test(ModelWritesNoMjcfOfAUrdfArm 2 CMD model --params panda --mjcf x.xml ERR "--mjcf: writes the MJCF of DH parameter sets only")
-smctune_cli_test(SimulateNamesAUrdfArmItCannotUseYet 2 CMD simulate -e ${CMAKE_CURRENT_SOURCE_DIR}/urdf/panda-plant.json
-  ERR "parameter set \"panda\" is a URDF arm .*panda.urdf.*, which only `smctune model` reads yet")
+smctune_cli_test(SimulateRefusesAUrdfPlantWithADhControllerModel 2 CMD simulate -e ${CMAKE_CURRENT_SOURCE_DIR}/urdf/panda-plant.json
+  ERR "panda-plant.json: controller_model.params: must be a URDF arm, as the plant is \\(got \"paper\"\\)")
 smctune_cli_test(ModelRejectsAMissingParameterFile 2 CMD model --params /no/such.json ERR "/no/such.json: cannot open")
 smctune_cli_test(UnknownFlagIsAnError 2 CMD --bogus ERR "--bogus")
 # every shipped parameter set is a --params name; G(0) joint 2 as in test_dynamics' hand values

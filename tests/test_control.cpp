@@ -195,6 +195,27 @@ std::string gains_error(const std::string& text) {
 
 }  // namespace
 
+TEST(GainsFiles, GainsFitAnyArmAndSayWhenTheyDoNot) {
+  // one number serves every arm; per-joint values fit only an arm of as many joints
+  Gains g = gains_from_json(json::parse(R"({"controller": "smc-erl", "gains": {"K1": [1, 2, 3, 4, 5, 6, 7]}})"), "g.json");
+  EXPECT_EQ(g.joints(), 7);
+  EXPECT_EQ(g.for_joints("K3", 7), VecN::Constant(7, 5));
+  EXPECT_EQ(g.for_joints("K1", 7)[6], 7);
+  EXPECT_NO_THROW(g.check_joints(7, "exp.json"));
+  try {
+    g.check_joints(6, "exp.json");
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "exp.json: gains.K1: has 7 values, the arm has 6 joints (got [1, 2, 3, 4, 5, 6, 7])");
+  }
+  EXPECT_THROW(g.for_joints("K1", 6), std::invalid_argument);
+  // values equal on every joint are one number: the same gains compare equal however written
+  const Gains same = gains_from_json(json::parse(R"({"controller": "smc-erl", "gains": {"K2": [2, 2, 2, 2, 2, 2]}})"), "g");
+  EXPECT_EQ(same.vec("K2").size(), 1);
+  EXPECT_EQ(same, Gains(smc_erl_law()));
+  EXPECT_EQ(to_json(same)["gains"]["K2"], json(2.0));
+}
+
 TEST(GainsFiles, RejectsEachBrokenConstraintNamingTheField) {
   const std::pair<const char*, const char*> cases[] = {
       {R"({"controller": "smc-ierl", "gains": {"mu1": 0}})", "gains.mu1[0]"},
@@ -203,7 +224,7 @@ TEST(GainsFiles, RejectsEachBrokenConstraintNamingTheField) {
       {R"({"controller": "smc-ierl", "gains": {"k_over_l": 1.0}})", "gains.k_over_l"},
       {R"({"controller": "smc-ierl", "gains": {"k_over_l": 0}})", "gains.k_over_l"},
       {R"({"controller": "smc-ierl", "gains": {"K1": [1, 1, 1, 1, 1, 0]}})", "gains.K1[5]"},
-      {R"({"controller": "smc-ierl", "gains": {"K2": [1, 1]}})", "gains.K2"},
+      {R"({"controller": "smc-ierl", "gains": {"K2": [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]}})", "gains.K2"},
       {R"({"controller": "smc-ierl", "gains": {"Delta": 0}})", "gains.Delta"},
       {R"({"controller": "smc-ierl", "gains": {"alpha_over_beta": 1}})", "gains.alpha_over_beta"},
       {R"({"controller": "smc-ierl", "gains": {"eps": 0}})", "gains.eps"},

@@ -42,11 +42,11 @@ SimResult run(const Experiment& e, const Gains& g, Trace& tr) {
 std::vector<Vec6> delayed_loop(const PreparedExperiment& px, const Gains& gains, int n, double f,
                                int first_steps = 1, int second_steps = 1) {
   const Reference& ref = px.reference;
-  auto ctrl = make_controller(px.controller_model, gains);
-  PlantIntegrator plant(px.plant, px.experiment.sim.integrator);
+  auto ctrl = make_controller((*px.controller_model), gains);
+  PlantIntegrator plant((*px.plant), px.experiment.sim.integrator);
   Workspace ws;
-  Vec6 q = ref.q[0] - px.experiment.initial_error, dq = ref.dq[0];
-  const Vec6 hold = gravity_torque(px.controller_model, ws, q);
+  Vec6 q = ref.q[0] - px.initial_error, dq = ref.dq[0];
+  const Vec6 hold = gravity_torque((*px.controller_model), ws, q);
   std::vector<Vec6> commands, qs;
   auto command = [&](long j) { return j < 0 ? hold : commands[static_cast<std::size_t>(j)]; };
   ControlInput in;
@@ -75,7 +75,8 @@ std::vector<Vec6> delayed_loop(const PreparedExperiment& px, const Gains& gains,
   return qs;
 }
 
-double max_state_difference(const std::vector<Vec6>& a, const std::vector<Vec6>& b) {
+template <class A, class B>
+double max_state_difference(const A& a, const B& b) {
   EXPECT_EQ(a.size(), b.size());
   double d = 0;
   for (std::size_t k = 0; k < std::min(a.size(), b.size()); ++k) d = std::max(d, (a[k] - b[k]).cwiseAbs().maxCoeff());
@@ -207,7 +208,7 @@ TEST(Loop, TheRateLimitBoundsEveryChangeOfTheAppliedTorque) {
   run(e, paper_gains("smc-erl"), tr);
   const PreparedExperiment px(e, "test");
   Workspace ws;
-  const Vec6 hold = gravity_torque(px.controller_model, ws, px.reference.q[0] - e.initial_error);
+  const Vec6 hold = gravity_torque((*px.controller_model), ws, px.reference.q[0] - e.initial_error);
   bool limited = false;
   for (std::size_t k = 0; k < tr.size(); ++k) {
     const Vec6& previous = k ? tr.tau_applied[k - 1] : hold;
@@ -388,7 +389,7 @@ TEST(Loop, AveragedPowerIsTheMeanSquareAboveTheCutoff) {
   EXPECT_NEAR(c.averaged_power_total, 0.125, 1e-12);
   // direct mean square of joint 1 equals it (Parseval)
   double ms = 0;
-  for (const Vec6& x : tr.tau) ms += x[0] * x[0] / 10000;
+  for (std::size_t k = 0; k < tr.tau.size(); ++k) ms += tr.tau[k][0] * tr.tau[k][0] / 10000;
   EXPECT_NEAR(c.averaged_power[0], ms, 1e-12);
 }
 
@@ -403,7 +404,7 @@ TEST(Loop, AveragedPowerCoversTheSteadyWindowOnly) {
     if (k == 10) tau[2] = 50;
     tr.t.push_back(k * 1e-3);
     tr.tau.push_back(tau);
-    for (std::vector<Vec6>* v : {&tr.q, &tr.dq, &tr.q_d, &tr.dq_d, &tr.tau_cmd, &tr.tau_d, &tr.s}) v->push_back(Vec6::Zero());
+    for (JointSeries* v : {&tr.q, &tr.dq, &tr.q_d, &tr.dq_d, &tr.tau_cmd, &tr.tau_d, &tr.s}) v->push_back(Vec6::Zero());
     tr.p.push_back(Vec3::Zero());
     tr.p_d.push_back(Vec3::Zero());
   }

@@ -24,7 +24,7 @@ namespace {
 Trace zero_trace(std::size_t n, double dt = 1e-3) {
   Trace tr;
   tr.dt = dt;
-  tr.reserve(n);
+  tr.reserve(n, kDof);
   for (std::size_t k = 0; k < n; ++k) {
     tr.t.push_back(static_cast<double>(k) * dt);
     for (auto* v : {&tr.q, &tr.dq, &tr.q_d, &tr.dq_d, &tr.tau, &tr.tau_cmd, &tr.tau_d, &tr.s})
@@ -88,7 +88,7 @@ TEST(Trace, ClearAndReserveActOnEveryVector) {
   EXPECT_TRUE(tr.q.empty() && tr.dq.empty() && tr.q_d.empty() && tr.dq_d.empty() &&
               tr.tau.empty() && tr.tau_cmd.empty() && tr.tau_d.empty() && tr.s.empty() &&
               tr.p.empty() && tr.p_d.empty());
-  tr.reserve(100);
+  tr.reserve(100, kDof);
   EXPECT_GE(tr.t.capacity(), 100u);
   EXPECT_GE(tr.s.capacity(), 100u);
   EXPECT_GE(tr.p_d.capacity(), 100u);
@@ -252,7 +252,7 @@ TEST(Metrics, ChatterFftLengthIsTheSmallestMultipleOfFourWithFactorsTwoThreeFive
 
 TEST(Metrics, EffortOfAConstantTorqueIsItsSquareTimesTheDuration) {
   Trace tr = zero_trace(2000);
-  for (auto& tau : tr.tau) tau << 3.0, -2.0, 0, 0, 0, 1.5;
+  for (std::size_t k = 0; k < tr.size(); ++k) tr.tau[k] << 3.0, -2.0, 0, 0, 0, 1.5;
   const Metrics m = metrics_of(tr);
   EXPECT_NEAR(m.effort[0], 9.0 * 2.0, 1e-12);
   EXPECT_NEAR(m.effort[1], 4.0 * 2.0, 1e-12);
@@ -302,7 +302,7 @@ TEST(Metrics, EmptyTraceGivesZeros) {
                             m.chattering.hf_power_share_total, m.effort_total, m.saturation_time_any,
                             m.sliding_rms_total};
   for (double x : scalars) EXPECT_EQ(x, 0.0);
-  for (const Vec6* v : {&m.joint_rms, &m.joint_max, &m.joint_convergence_time, &m.chattering.torque_variation,
+  for (const VecN* v : {&m.joint_rms, &m.joint_max, &m.joint_convergence_time, &m.chattering.torque_variation,
                         &m.chattering.hf_power_share, &m.effort, &m.saturation_time, &m.sliding_rms})
     EXPECT_TRUE(v->isZero(0));
 }

@@ -36,10 +36,10 @@ Experiment shipped(const std::string& name, double duration) {
 /// period. Returns the plant states at every sample.
 std::vector<Vec6> reference_loop(const PreparedExperiment& px, const Gains& gains, int substeps) {
   const Reference& ref = px.reference;
-  auto ctrl = make_controller(px.controller_model, gains);
+  auto ctrl = make_controller((*px.controller_model), gains);
   Disturbance dist(px.experiment.disturbance);
   Workspace ws;
-  Vec6 q = ref.q[0] - px.experiment.initial_error, dq = ref.dq[0];
+  Vec6 q = ref.q[0] - px.initial_error, dq = ref.dq[0];
   std::vector<Vec6> qs;
   ControlInput in;
   ControlOutput out;
@@ -57,7 +57,7 @@ std::vector<Vec6> reference_loop(const PreparedExperiment& px, const Gains& gain
     const Vec6 tau = out.tau + tau_d;
     const double h = ref.dt / substeps;
     for (int s = 0; s < substeps; ++s) {
-      auto f = [&](const Vec6& a, const Vec6& b) { return forward_dynamics(px.plant, ws, a, b, tau); };
+      auto f = [&](const Vec6& a, const Vec6& b) { return forward_dynamics((*px.plant), ws, a, b, tau); };
       const Vec6 k1q = dq, k1v = f(q, dq);
       const Vec6 k2q = dq + 0.5 * h * k1v, k2v = f(q + 0.5 * h * k1q, k2q);
       const Vec6 k3q = dq + 0.5 * h * k2v, k3v = f(q + 0.5 * h * k2q, k3q);
@@ -426,7 +426,7 @@ TEST(ClosedLoop, ContinuousCtcOnAnExactModelFromZeroErrorStaysAtIntegrationToler
   // consistent between samples.
   const RobotModel model(resolve_robot_params("paper"));
   const Gains gains = paper_gains(ctc_law());
-  const Vec6 kp = gains.vec("Kp"), kd = gains.vec("Kd"), ki = gains.vec("Ki");
+  const Vec6 kp = gains.for_joints("Kp", kDof), kd = gains.for_joints("Kd", kDof), ki = gains.for_joints("Ki", kDof);
   Workspace ws;
   Vec6 q0, A;
   q0 << 0, 1.9, 2.6, -1.57, 1.57, 0;
@@ -593,8 +593,8 @@ TEST(ExperimentFile, EachUrArmsCircleIsScaledToItsReachAndEveryLawCompletesIt) {
     EXPECT_EQ(to_json(same), to_json(base));
 
     const PreparedExperiment px(e, name);
-    const double k = reach_scale(px.controller_model);
-    const Vec3 p0 = tool_pose(px.controller_model, e.reference.q_start).translation();
+    const double k = reach_scale((*px.controller_model));
+    const Vec3 p0 = tool_pose((*px.controller_model), e.reference.q_start).translation();
     const Vec3 centre = p0 + k * e.reference.path.centre_offset;
     for (const Vec3& p : px.reference.p_path)
       ASSERT_NEAR((p - centre).norm(), k * e.reference.path.radius, 1e-12);

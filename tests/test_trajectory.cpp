@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/experiment.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/fields.hpp"
 #include "smctune/trajectory.hpp"
@@ -59,7 +60,7 @@ const std::regex kNamesATime("at t = [0-9.]+ s");
 
 /// 4th-order central difference of component i of `v` at sample k.
 template <class V>
-double central_diff(const std::vector<V>& v, std::size_t k, int i, double h) {
+double central_diff(const V& v, std::size_t k, int i, double h) {
   return (-v[k + 2][i] + 8 * v[k + 1][i] - 8 * v[k - 1][i] + v[k - 2][i]) / (12 * h);
 }
 
@@ -422,7 +423,7 @@ TEST_F(Trajectory, PathThroughTheWristSingularityIsRejected) {
   double min_sin = 1;
   try {
     const Reference r = make_reference(model, s, "exp.json");
-    for (const Vec6& q : r.q_ik) min_sin = std::min(min_sin, std::abs(std::sin(q[4])));
+    for (std::size_t k = 0; k < r.q_ik.size(); ++k) min_sin = std::min(min_sin, std::abs(std::sin(r.q_ik[k][4])));
   } catch (const InputError&) {
     min_sin = 0;  // stopped at the singularity itself (q6 undetermined) or beyond: also fine
   }
@@ -531,8 +532,13 @@ TEST(ReferenceSpec, JsonRejectsUnknownKeysAndShapes) {
   EXPECT_TRUE(contains(m, "reference.path.direction")) << m;
   m = msg_of(R"({"path": {"noise": {"seed": -3}}})");
   EXPECT_TRUE(contains(m, "reference.path.noise.seed")) << m;
-  m = msg_of(R"({"q_start": [1, 2, 3]})");
-  EXPECT_TRUE(contains(m, "reference.q_start: must be an array of 6")) << m;
+  m = msg_of(R"({"q_start": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]})");
+  EXPECT_TRUE(contains(m, "reference.q_start: must be an array of at most 12 numbers")) << m;
+  // the spec holds any arm's joints; the experiment checks them against its arm
+  m = error_of([] {
+    experiment_from_json(json::parse(R"({"name": "x", "reference": {"q_start": [1, 2, 3]}})"), Where("exp.json"));
+  });
+  EXPECT_TRUE(contains(m, "exp.json: reference.q_start: must have 6 values, one per joint of the arm")) << m;
 }
 
 TEST(ReferenceSpec, JsonKeepsTheBaseForMissingKeys) {

@@ -651,6 +651,17 @@ VecN forward_dynamics(const ChainModel& model, ChainWorkspace& ws, const VecN& q
   });
 }
 
+VecN forward_dynamics_from_terms(const ChainModel& model, ChainWorkspace& ws, const MatN& M, const VecN& nle, const VecN& tau) {
+  check_size("forward_dynamics", "tau", tau, model.dof());
+  check_size("forward_dynamics", "nle", nle, model.dof());
+  return dispatch(model, [&](auto size) {
+    constexpr int N = decltype(size)::value;
+    ws.bias = tau - nle;
+    llt_solve<N>(M, ws.bias, ws.L);
+    return ws.bias;
+  });
+}
+
 double kinetic_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq) {
   check_size("kinetic_energy", "q", q, model.dof());
   check_size("kinetic_energy", "dq", dq, model.dof());

@@ -17,8 +17,11 @@ using nlohmann::json;
 
 // ---- model variations -------------------------------------------------------------------------
 
+UrdfRobot UrdfSet::parse() const { return parse_urdf(urdf, Where(name)); }
+
 RobotParams ModelSpec::resolve(const Where& at) const {
   (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);
+  if (urdf) (at / "params").fail("is a URDF arm, not a DH parameter set", "\"" + params + "\"");
   RobotParams p;
   if (set) {
     p = *set;
@@ -34,10 +37,43 @@ RobotParams ModelSpec::resolve(const Where& at) const {
     L.inertia *= mass_scale;
   }
   if (payload) p.payload = *payload;
-  if (armature) p.armature = *armature;
+  if (armature) p.armature = for_joints(*armature, kDof, at / "armature");
   if (friction) p.friction = *friction;
   p.validate(at / "params");
   return p;
+}
+
+UrdfRobot ModelSpec::resolve_urdf(const Where& at) const {
+  (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);
+  if (!urdf) (at / "params").fail("is a DH parameter set, not a URDF arm", "\"" + params + "\"");
+  if (payload)
+    (at / "payload").fail("applies to DH parameter sets only (a URDF arm carries its payload as a link)", "an object");
+  UrdfRobot robot = urdf->parse();
+  const int n = robot.chain.dof();
+  for (ChainJoint& j : robot.chain.joints) {
+    j.inertial.mass *= mass_scale;
+    j.inertial.inertia *= mass_scale;
+  }
+  if (armature) {
+    const VecN a = for_joints(*armature, n, at / "armature");
+    for (int k = 0; k < n; ++k) robot.chain.joints[static_cast<std::size_t>(k)].armature = a[k];
+  }
+  if (friction) {
+    const auto uniform = [&](const Vec6& v, const char* key) {
+      if (!(v.array() == v[0]).all())
+        (at / "friction" / key)
+            .fail("must be one number on a URDF arm (per-joint friction belongs in the URDF's <dynamics>)",
+                  format_values(v));
+      return VecN::Constant(n, v[0]);
+    };
+    robot.friction.viscous = uniform(friction->viscous, "viscous");
+    robot.friction.coulomb = uniform(friction->coulomb, "coulomb");
+  }
+  const Where file(urdf->name);
+  robot.chain.validate(file);
+  robot.limits.validate(robot.chain, file);
+  robot.friction.validate(robot.chain, file);
+  return robot;
 }
 
 void ModelSpec::validate(const Where& at) const {
@@ -46,21 +82,46 @@ void ModelSpec::validate(const Where& at) const {
   if (engine == PlantEngine::mujoco) (at / "timestep").check_range(mujoco.timestep, 0, 1, true);
 }
 
-void read_value(const json& v, const Where& at, RobotSetField<std::string, std::optional<RobotParams>> f) {
+void read_value(const json& v, const Where& at,
+                RobotSetField<std::string, std::optional<RobotParams>, std::optional<UrdfSet>> f) {
+  f.set.reset();
+  f.urdf.reset();
+  if (v.is_object() && v.contains("urdf")) {  // a URDF arm written inline (a recorded experiment)
+    UrdfSet u;
+    read_fields(v, at, u, Presence::required);
+    f.params = u.name;
+    f.urdf = std::move(u);
+    f.urdf->parse();
+    return;
+  }
+  if (v.is_string()) {
+    const std::string name = v.get<std::string>();
+    if (const std::string file = catalogue(at).urdf_file(name); !file.empty()) {
+      f.params = name;
+      try {
+        f.urdf = UrdfSet{name, read_text_file(file)};
+        f.urdf->parse();
+      } catch (const InputError& e) {
+        at.fail(e.what(), "\"" + name + "\"");
+      }
+      return;
+    }
+  }
   read_named_or_inline(v, at, f.params, f.set, robot_params_from_json, resolve_robot_params);
 }
 
-json write_value(RobotSetField<const std::string, const std::optional<RobotParams>> f) {
+json write_value(RobotSetField<const std::string, const std::optional<RobotParams>, const std::optional<UrdfSet>> f) {
+  if (f.urdf) return write_any(*f.urdf);
   return write_named_or_inline(f.params, f.set);
 }
 
-void read_value(const json& v, const Where& at, JointOverride<std::optional<Vec6>> f) {
-  Vec6 x = Vec6::Zero();
+void read_value(const json& v, const Where& at, JointOverride<std::optional<VecN>> f) {
+  VecN x;
   read_value(v, at, per_joint(x));
   f.value = x;
 }
 
-json write_value(JointOverride<const std::optional<Vec6>> f) { return vec_json(*f.value); }
+json write_value(JointOverride<const std::optional<VecN>> f) { return write_value(per_joint(*f.value)); }
 
 void read_value(const json& v, const Where& at, PlantEngine& out) {
   std::string name;
@@ -75,7 +136,9 @@ void read_value(const json& v, const Where& at, PlantEngine& out) {
 
 ModelSpec model_spec_from_json(const json& node, const Where& at, ModelSpec base) {
   read_fields(node, at, base);
-  if (!base.set) read_value(json(base.params), at / "params", RobotSetField<std::string, std::optional<RobotParams>>{base.params, base.set});
+  if (!base.set && !base.urdf)
+    read_value(json(base.params), at / "params",
+               RobotSetField<std::string, std::optional<RobotParams>, std::optional<UrdfSet>>{base.params, base.set, base.urdf});
   base.validate(at);
   return base;
 }
@@ -100,9 +163,12 @@ Experiment experiment_from_json(const json& doc, const Where& at) {
   read_fields(doc, at, e);
   // a model the file leaves out is the default set, resolved as a named one is: the experiment
   // then writes (to_json) the parameters it ran with, and reads back as the same value
-  if (!e.plant.set) e.plant = model_spec_from_json(json::object(), at / "plant", e.plant);
-  if (!e.controller_model.set)
+  if (!e.plant.set && !e.plant.urdf) e.plant = model_spec_from_json(json::object(), at / "plant", e.plant);
+  if (!e.controller_model.set && !e.controller_model.urdf)
     e.controller_model = model_spec_from_json(json::object(), at / "controller_model", e.controller_model);
+  // the initial error a file leaves out is the paper's on the arm's joints
+  if (e.plant.urdf && !(doc.is_object() && doc.contains("initial_error")))
+    e.initial_error = default_initial_error(e.plant.urdf->parse().chain.dof());
   e.validate(at);
   return e;
 }
@@ -113,16 +179,30 @@ void Experiment::validate(const Where& at) const {
   if (controller_model.engine != PlantEngine::smctune)
     (at / "controller_model" / "engine")
         .fail(kOnlyThePlant, std::string("\"") + to_string(controller_model.engine) + "\"");
+  if (plant.is_urdf() != controller_model.is_urdf())
+    (at / "controller_model" / "params")
+        .fail(std::string("must be ") + (plant.is_urdf() ? "a URDF arm, as the plant is" : "a DH parameter set, as the plant is"),
+              "\"" + controller_model.params + "\"");
+  const int joints = plant.is_urdf() ? plant.resolve_urdf(at / "plant").chain.dof() : kDof;
+  if (controller_model.is_urdf() && controller_model.resolve_urdf(at / "controller_model").chain.dof() != joints)
+    (at / "controller_model" / "params")
+        .fail("has another number of joints than the plant (" + std::to_string(joints) + ")",
+              "\"" + controller_model.params + "\"");
+  for_joints(initial_error, joints, at / "initial_error");
+  if (reference.q_start.size() != joints)
+    (at / "reference" / "q_start")
+        .fail("must have " + std::to_string(joints) + " values, one per joint of the arm", format_values(reference.q_start));
+  if (loop) loop->check_joints(joints, at / "loop");
   // the reference is solved by the UR closed-form inverse kinematics on the controller's model:
   // say so here, naming the field and the parameter set, not later inside the solver
-  if (!has_ur_structure(RobotModel(controller_model.resolve(at / "controller_model"))))
+  if (!controller_model.is_urdf() && !has_ur_structure(RobotModel(controller_model.resolve(at / "controller_model"))))
     (at / "controller_model" / "params")
         .fail("the reference's closed-form inverse kinematics needs a UR-type DH table (alpha = "
               "pi/2, 0, 0, pi/2, -pi/2, 0; a1 = a4 = a5 = a6 = 0; d2 = d3 = 0; a2, a3, d6 nonzero), "
               "which this parameter set does not have",
               "\"" + controller_model.params + "\"");
   disturbance.validate(at / "disturbance");
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
+  for (std::size_t i = 0; i < static_cast<std::size_t>(initial_error.size()); ++i)
     (at / "initial_error")[i].check_range(initial_error[static_cast<Eigen::Index>(i)], -kPi, kPi);
   sim.validate(at / "simulation");
   sim.metrics.validate(at / "metrics");

@@ -50,6 +50,26 @@ void read_value(const json& v, const Where& at, PerJoint<Vec6> out) {
   read_value(v, at, out.value);
 }
 
+void read_value(const json& v, const Where& at, PerJoint<VecN> out) {
+  if (v.is_number()) {
+    double x = 0;
+    read_value(v, at, x);
+    out.value = VecN::Constant(1, x);
+    return;
+  }
+  if (!v.is_array() || v.empty() || v.size() > static_cast<std::size_t>(kMaxJoints))
+    at.fail("must be a number or an array of 1 to " + std::to_string(kMaxJoints) + " numbers", format_json(v));
+  read_value(v, at, out.value);
+}
+
+VecN for_joints(const VecN& v, int joints, const Where& at) {
+  if (v.size() == 1) return VecN::Constant(joints, v[0]);
+  if (v.size() != joints)
+    at.fail("has " + std::to_string(v.size()) + " values, the arm has " + std::to_string(joints) + " joints",
+            format_values(v));
+  return v;
+}
+
 long long read_integer(const json& v, const Where& at, long long lo, long long hi) {
   if (!v.is_number_integer()) at.fail("must be an integer", format_json(v));
   // an unsigned value above hi would wrap in get<long long>

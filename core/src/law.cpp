@@ -1,5 +1,6 @@
 #include "smctune/law.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -38,7 +39,7 @@ int LawDescriptor::index(const std::string& key) const {
 Gains::Gains() : Gains(smc_ierl_law()) {}
 
 Gains::Gains(const LawDescriptor& law) : law_(&law) {
-  for (const GainSpec& g : law.gains) values_.push_back(Vec6::Constant(g.standard));
+  for (const GainSpec& g : law.gains) values_.push_back(VecN::Constant(1, g.standard));
 }
 
 const char* Gains::name() const { return law_->name; }
@@ -49,10 +50,51 @@ int Gains::slot(const std::string& key) const {
   return i;
 }
 
-const Vec6& Gains::vec(const std::string& key) const { return values_[static_cast<std::size_t>(slot(key))]; }
+const VecN& Gains::vec(const std::string& key) const { return values_[static_cast<std::size_t>(slot(key))]; }
 double Gains::scalar(const std::string& key) const { return vec(key)[0]; }
-void Gains::set(const std::string& key, const Vec6& v) { values_[static_cast<std::size_t>(slot(key))] = v; }
-void Gains::set(const std::string& key, double v) { values_[static_cast<std::size_t>(slot(key))].setConstant(v); }
+
+VecN Gains::for_joints(const std::string& key, int joints) const {
+  const VecN& v = vec(key);
+  if (v.size() == 1) return VecN::Constant(joints, v[0]);
+  if (v.size() != joints)
+    throw std::invalid_argument("Gains: " + key + " has " + std::to_string(v.size()) + " values for an arm of " +
+                                std::to_string(joints) + " joints");
+  return v;
+}
+
+void Gains::set(const std::string& key, const VecN& v) {
+  if (v.size() < 1) throw std::invalid_argument("Gains: no value for " + key);
+  VecN& to = values_[static_cast<std::size_t>(slot(key))];
+  to = v;
+  if ((to.array() == to[0]).all()) to.conservativeResize(1);
+}
+void Gains::set(const std::string& key, double v) { values_[static_cast<std::size_t>(slot(key))] = VecN::Constant(1, v); }
+
+void Gains::normalise() {
+  for (VecN& v : values_)
+    if (v.size() > 1 && (v.array() == v[0]).all()) v.conservativeResize(1);
+}
+
+int Gains::joints() const {
+  int n = 1;
+  for (const VecN& v : values_) n = std::max(n, static_cast<int>(v.size()));
+  return n;
+}
+
+void Gains::check_joints(int joints, const Where& at) const {
+  for (std::size_t i = 0; i < values_.size(); ++i)
+    if (values_[i].size() != 1 && values_[i].size() != joints)
+      (at / "gains" / law_->gains[i].key)
+          .fail("has " + std::to_string(values_[i].size()) + " values, the arm has " + std::to_string(joints) + " joints",
+                format_values(values_[i]));
+}
+
+bool Gains::operator==(const Gains& o) const {
+  if (law_ != o.law_) return false;
+  for (std::size_t i = 0; i < values_.size(); ++i)
+    if (values_[i].size() != o.values_[i].size() || values_[i] != o.values_[i]) return false;
+  return true;
+}
 
 namespace {
 
@@ -79,25 +121,23 @@ bool in_domain(GainDomain d, double v) {
   return false;
 }
 
-json joint_json(const Vec6& v) {
-  if ((v.array() == v[0]).all()) return v[0];
-  return std::vector<double>(v.data(), v.data() + kDof);
-}
-
-/// One gain as a field: a per-joint gain is one number or 6 (written as one when all are equal), a
-/// one-number gain one number held in every entry.
+/// One gain as a field: a per-joint gain is one number or one per joint (written as one number
+/// when all are equal), a one-number gain one number.
 template <class V>
 struct GainValue {
   V& value;
   bool per_joint;
 };
-void read_value(const json& v, const Where& at, GainValue<Vec6> out) {
+void read_value(const json& v, const Where& at, GainValue<VecN> out) {
   if (out.per_joint) return read_value(v, at, per_joint(out.value));
   double x = 0;
   read_value(v, at, x);
-  out.value.setConstant(x);
+  out.value = VecN::Constant(1, x);
 }
-json write_value(GainValue<const Vec6> g) { return g.per_joint ? joint_json(g.value) : json(g.value[0]); }
+json write_value(GainValue<const VecN> g) {
+  if (g.value.size() == 1) return g.value[0];
+  return std::vector<double>(g.value.data(), g.value.data() + g.value.size());
+}
 
 template <class G, class Archive>
 void gain_fields(G& g, Archive& a) {
@@ -113,10 +153,10 @@ void gain_fields(G& g, Archive& a) {
 void Gains::validate(const Where& at) const {
   for (std::size_t i = 0; i < values_.size(); ++i) {
     const GainSpec& g = law_->gains[i];
-    const Vec6& v = values_[i];
-    if (!g.per_joint && !(v.array() == v[0]).all())
+    const VecN& v = values_[i];
+    if (!g.per_joint && v.size() != 1)
       throw std::logic_error(std::string("Gains: one-number gain ") + g.key + " differs between joints");
-    for (int j = 0; j < (g.per_joint ? kDof : 1); ++j) {
+    for (int j = 0; j < v.size(); ++j) {
       const Where gain = at / "gains" / g.key;
       if (!in_domain(g.domain, v[j])) (g.per_joint ? gain[static_cast<std::size_t>(j)] : gain).fail(domain_words(g.domain), v[j]);
     }
@@ -132,6 +172,7 @@ void read_value(const json& v, const Where& at, Gains& out) {
   Gains g(find_law(controller, at / "controller"));
   r.group("gains", [&](FieldReader& k) { gain_fields(g, k); }, true);
   r.finish();
+  g.normalise();
   out = std::move(g);
 }
 
@@ -166,6 +207,10 @@ Gains paper_gains(const std::string& name) {
 
 std::unique_ptr<Controller> make_controller(const RobotModel& model, const Gains& gains) {
   return gains.law().make(model, gains);
+}
+
+std::unique_ptr<ChainController> make_controller(const ChainArmModel& model, const Gains& gains) {
+  return gains.law().make_chain(model, gains);
 }
 
 double signed_power(double x, double r) { return law_detail::sign(x) * std::pow(std::abs(x), r); }

@@ -15,8 +15,8 @@ using nlohmann::json;
 
 namespace {
 
-void check_joints(const Vec6& v, double hi, const Where& at) {
-  for (int i = 0; i < kDof; ++i) at[static_cast<std::size_t>(i)].check_range(v[i], 0, hi);
+void check_each(const VecN& v, double hi, const Where& at) {
+  for (int i = 0; i < v.size(); ++i) at[static_cast<std::size_t>(i)].check_range(v[i], 0, hi);
 }
 
 // The latency in whole periods and its remainder [s] (a remainder within 1e-9 of a period of
@@ -36,12 +36,12 @@ void LoopProfile::validate(const Where& at) const {
   (at / "latency").check_range(latency, 0, kMaxLatency);
   if (encoder_bits < 0 || encoder_bits > kMaxEncoderBits)
     (at / "encoder_bits").fail("must be in [0, " + std::to_string(kMaxEncoderBits) + "]", encoder_bits);
-  check_joints(encoder_step, 1, at / "encoder_step");
+  check_each(encoder_step, 1, at / "encoder_step");
   if (encoder_bits > 0 && (encoder_step.array() != 0).any())
     (at / "encoder_step").fail("give encoder_bits or encoder_step, not both", format_values(encoder_step));
-  check_joints(position_noise, 1, at / "position_noise");
-  check_joints(velocity_noise, 100, at / "velocity_noise");
-  check_joints(velocity_step, 10, at / "velocity_step");
+  check_each(position_noise, 1, at / "position_noise");
+  check_each(velocity_noise, 100, at / "velocity_noise");
+  check_each(velocity_step, 10, at / "velocity_step");
   (at / "velocity_cutoff_hz").check_range(velocity_cutoff_hz, 0, 1e5);
   if (velocity == VelocitySource::difference) {
     if ((velocity_noise.array() != 0).any())
@@ -55,8 +55,15 @@ void LoopProfile::validate(const Where& at) const {
   if (torque_rate_limit) (at / "torque_rate_limit").check_range(*torque_rate_limit, 0, 1e9, true);
 }
 
-Vec6 LoopProfile::position_step() const {
-  return encoder_bits > 0 ? Vec6::Constant(2 * kPi / std::ldexp(1.0, encoder_bits)) : encoder_step;
+VecN LoopProfile::position_step() const {
+  return encoder_bits > 0 ? VecN::Constant(1, 2 * kPi / std::ldexp(1.0, encoder_bits)) : encoder_step;
+}
+
+void LoopProfile::check_joints(int joints, const Where& at) const {
+  for_joints(encoder_step, joints, at / "encoder_step");
+  for_joints(position_noise, joints, at / "position_noise");
+  for_joints(velocity_noise, joints, at / "velocity_noise");
+  for_joints(velocity_step, joints, at / "velocity_step");
 }
 
 bool LoopProfile::exact_sensor() const {
@@ -105,30 +112,32 @@ void check_loop_period(const LoopProfile& loop, double period, const Where& at) 
 
 // ---- sensor -------------------------------------------------------------------------------------
 
-Vec6 quantise(const Vec6& x, const Vec6& step) {
-  Vec6 out;
-  for (int i = 0; i < kDof; ++i) out[i] = step[i] > 0 ? step[i] * std::round(x[i] / step[i]) : x[i];
-  return out;
-}
-
-Sensor::Sensor(const LoopProfile& loop, double period)
+template <class Vec>
+BasicSensor<Vec>::BasicSensor(const LoopProfile& loop, double period, int joints)
     : loop_(loop),
-      step_(loop.position_step()),
+      step_(for_joints(loop.position_step(), joints, Where("loop", "encoder_step"))),
+      position_noise_(for_joints(loop.position_noise, joints, Where("loop", "position_noise"))),
+      velocity_noise_(for_joints(loop.velocity_noise, joints, Where("loop", "velocity_noise"))),
+      velocity_step_(for_joints(loop.velocity_step, joints, Where("loop", "velocity_step"))),
       h_(period),
       a_(loop.velocity_cutoff_hz > 0 ? 1.0 - std::exp(-2 * kPi * loop.velocity_cutoff_hz * period) : 1.0),
-      rng_(loop.noise_seed) {}
+      rng_(loop.noise_seed),
+      q_prev_(Vec::Zero(joints)),
+      v_filtered_(Vec::Zero(joints)) {}
 
-void Sensor::read(const Vec6& q, const Vec6& dq, Vec6& q_m, Vec6& dq_m) {
+template <class Vec>
+void BasicSensor<Vec>::read(const Vec& q, const Vec& dq, Vec& q_m, Vec& dq_m) {
+  const int n = static_cast<int>(q.size());
   q_m = quantise(q, step_);
-  if ((loop_.position_noise.array() != 0).any())
-    for (int i = 0; i < kDof; ++i) q_m[i] += loop_.position_noise[i] * normal_(rng_);
+  if ((position_noise_.array() != 0).any())
+    for (int i = 0; i < n; ++i) q_m[i] += position_noise_[i] * normal_(rng_);
   if (loop_.velocity == VelocitySource::measured) {
-    dq_m = quantise(dq, loop_.velocity_step);
-    if ((loop_.velocity_noise.array() != 0).any())
-      for (int i = 0; i < kDof; ++i) dq_m[i] += loop_.velocity_noise[i] * normal_(rng_);
+    dq_m = quantise(dq, velocity_step_);
+    if ((velocity_noise_.array() != 0).any())
+      for (int i = 0; i < n; ++i) dq_m[i] += velocity_noise_[i] * normal_(rng_);
   } else {
-    const Vec6 x = first_ ? dq : Vec6((q_m - q_prev_) / h_);  // backward difference
-    v_filtered_ = first_ ? x : Vec6(v_filtered_ + a_ * (x - v_filtered_));
+    const Vec x = first_ ? dq : Vec((q_m - q_prev_) / h_);  // backward difference
+    v_filtered_ = first_ ? x : Vec(v_filtered_ + a_ * (x - v_filtered_));
     dq_m = v_filtered_;
   }
   q_prev_ = q_m;
@@ -137,28 +146,36 @@ void Sensor::read(const Vec6& q, const Vec6& dq, Vec6& q_m, Vec6& dq_m) {
 
 // ---- command shaping and transport --------------------------------------------------------------
 
-Transport::Transport(const LoopProfile& loop, double period, const Vec6& hold)
+template <class Vec>
+BasicTransport<Vec>::BasicTransport(const LoopProfile& loop, double period, const Vec& hold)
     : rate_(loop.torque_rate_limit), h_(period), hold_(hold) {
   std::tie(whole_, split_) = split_latency(loop.latency, period);
   queue_.assign(static_cast<std::size_t>(whole_ + 2), hold);
 }
 
-const Vec6& Transport::at(int age) const {
+template <class Vec>
+const Vec& BasicTransport<Vec>::at(int age) const {
   if (age >= pushed_) return hold_;
   const long slot = (pushed_ - 1 - age) % static_cast<long>(queue_.size());
   return queue_[static_cast<std::size_t>(slot)];
 }
 
-void Transport::push(const Vec6& command) {
-  const Vec6& previous = at(0);
-  Vec6 shaped = command;
+template <class Vec>
+void BasicTransport<Vec>::push(const Vec& command) {
+  const Vec& previous = at(0);
+  Vec shaped = command;
   if (rate_) {
     const double step = *rate_ * h_;
-    for (int i = 0; i < kDof; ++i)
+    for (int i = 0; i < command.size(); ++i)
       shaped[i] = std::min(std::max(command[i], previous[i] - step), previous[i] + step);
   }
   queue_[static_cast<std::size_t>(pushed_ % static_cast<long>(queue_.size()))] = shaped;
   ++pushed_;
 }
+
+template class BasicSensor<Vec6>;
+template class BasicSensor<VecN>;
+template class BasicTransport<Vec6>;
+template class BasicTransport<VecN>;
 
 }  // namespace smctune

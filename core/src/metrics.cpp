@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 #include <unsupported/Eigen/FFT>  // Eigen's FFT module (kissfft back end)
@@ -27,39 +28,54 @@ std::string number(double x) {
   return buf;
 }
 
+/// No infinity or NaN among x[0..n): x - x is 0 for a finite x and NaN otherwise, and Eigen sums
+/// the differences in packets (a floating-point test per entry with an early exit would not vectorise).
+bool all_finite(const double* x, std::size_t n) {
+  const Eigen::Map<const Eigen::ArrayXd> a(x, static_cast<Eigen::Index>(n));
+  return (a - a).sum() == 0;
+}
+
 template <typename V>
-void check_samples(const std::vector<V>& v, const char* name, std::size_t n) {
+void check_samples(const V& v, const char* name, std::size_t n, int joints) {
   if (v.size() != n)
     throw std::invalid_argument("compute_metrics: trace." + std::string(name) + " has " +
                                 std::to_string(v.size()) + " samples, trace.t has " +
                                 std::to_string(n));
+  if constexpr (std::is_same_v<V, JointSeries>)
+    if (n > 0 && v.joints() != joints)
+      throw std::invalid_argument("compute_metrics: trace." + std::string(name) + " has " + std::to_string(v.joints()) +
+                                  " joints, the torque limit " + std::to_string(joints));
+  if constexpr (std::is_same_v<V, JointSeries>)  // one pass over the flat buffer first
+    if (all_finite(v.data(), v.values())) return;
   for (std::size_t k = 0; k < n; ++k)
     if (!v[k].allFinite())
       throw std::invalid_argument("compute_metrics: trace." + std::string(name) + "[" +
                                   std::to_string(k) + "] is not finite");
 }
 
-void check_trace(const Trace& tr, const Vec6& torque_limit) {
+void check_trace(const Trace& tr, const VecN& torque_limit) {
+  const int j = static_cast<int>(torque_limit.size());
   const std::size_t n = tr.size();
-  check_samples(tr.q, "q", n);
-  check_samples(tr.dq, "dq", n);
-  check_samples(tr.q_d, "q_d", n);
-  check_samples(tr.dq_d, "dq_d", n);
-  check_samples(tr.tau, "tau", n);
-  check_samples(tr.tau_cmd, "tau_cmd", n);
-  check_samples(tr.tau_d, "tau_d", n);
-  check_samples(tr.s, "s", n);
-  check_samples(tr.p, "p", n);
-  check_samples(tr.p_d, "p_d", n);
+  check_samples(tr.q, "q", n, j);
+  check_samples(tr.dq, "dq", n, j);
+  check_samples(tr.q_d, "q_d", n, j);
+  check_samples(tr.dq_d, "dq_d", n, j);
+  check_samples(tr.tau, "tau", n, j);
+  check_samples(tr.tau_cmd, "tau_cmd", n, j);
+  check_samples(tr.tau_d, "tau_d", n, j);
+  check_samples(tr.s, "s", n, j);
+  check_samples(tr.p, "p", n, j);
+  check_samples(tr.p_d, "p_d", n, j);
   if (tr.real_loop) {
-    check_samples(tr.q_m, "q_m", n);
-    check_samples(tr.dq_m, "dq_m", n);
-    check_samples(tr.tau_applied, "tau_applied", n);
+    check_samples(tr.q_m, "q_m", n, j);
+    check_samples(tr.dq_m, "dq_m", n, j);
+    check_samples(tr.tau_applied, "tau_applied", n, j);
   }
   if (n > 0 && !(std::isfinite(tr.dt) && tr.dt > 0))
     throw std::invalid_argument("compute_metrics: trace.dt must be finite and > 0 (got " +
                                 number(tr.dt) + ")");
-  for (int i = 0; i < kDof; ++i)
+  if (j < 1) throw std::invalid_argument("compute_metrics: no torque limit");
+  for (int i = 0; i < j; ++i)
     if (!(torque_limit[i] >= 0))  // also rejects NaN; +inf means "no limit"
       throw std::invalid_argument("compute_metrics: torque_limit[" + std::to_string(i) +
                                   "] must be >= 0 (got " + number(torque_limit[i]) + ")");
@@ -77,12 +93,13 @@ bool is_5_smooth(std::size_t m) {
 /// and the mean square of the part above the cutoff (by Parseval, (1 / (N M)) times the power of
 /// the bins above it, each bin below M/2 counted twice for its mirror image, the Nyquist bin once).
 struct Band {
-  Vec6 high, total, mean_square;
+  VecN high, total, mean_square;
 };
-Band band_power(const std::vector<Vec6>& tau, std::size_t from, double dt, double cutoff_hz) {
+Band band_power(const JointSeries& tau, std::size_t from, double dt, double cutoff_hz) {
   const std::size_t n = tau.size() - from;
   const std::size_t len = chatter_fft_length(n);
-  Vec6 mean = Vec6::Zero();
+  const int joints = tau.joints();
+  VecN mean = VecN::Zero(joints);
   for (std::size_t k = from; k < tau.size(); ++k) mean += tau[k];
   mean /= static_cast<double>(n);
 
@@ -92,8 +109,8 @@ Band band_power(const std::vector<Vec6>& tau, std::size_t from, double dt, doubl
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);  // bins 0..len/2 of the real transform (unscaled)
   const double df = 1.0 / (static_cast<double>(len) * dt);  // bin spacing [Hz]
   const double scale = 1.0 / (static_cast<double>(n) * static_cast<double>(len));
-  Band b;
-  for (int i = 0; i < kDof; ++i) {
+  Band b{VecN(joints), VecN(joints), VecN(joints)};
+  for (int i = 0; i < joints; ++i) {
     for (std::size_t k = 0; k < n; ++k) x[k] = tau[from + k][i] - mean[i];
     fft.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(len));
     double high = 0, total = 0, mean_square = 0;
@@ -112,19 +129,58 @@ Band band_power(const std::vector<Vec6>& tau, std::size_t from, double dt, doubl
   return b;
 }
 
+/// The joint-space sums of compute_metrics over every sample (docs/METRICS.md).
+struct JointSums {
+  VecN joint_sq, joint_max, last_out, effort, saturated, sliding_sq;
+  std::size_t saturated_any = 0;
+};
+
+/// One pass over the joint errors, torques and sliding variables, on N joints (N = Dynamic: the
+/// trace's); fixed-size arithmetic for N known at compile time, the same operations either way.
+template <int N>
+JointSums joint_pass(const Trace& trace, const VecN& torque_limit, double joint_band) {
+  using V = Eigen::Matrix<double, N, 1, 0, N == Eigen::Dynamic ? kMaxJoints : N, 1>;
+  const int joints = static_cast<int>(torque_limit.size());
+  const V limit = torque_limit * (1.0 + 1e-12);  // tolerance: a torque clamped to the limit
+  V joint_sq = V::Zero(joints), joint_max = V::Zero(joints);
+  V effort_sum = V::Zero(joints), saturated = V::Zero(joints), sliding_sq = V::Zero(joints);
+  V last_out = V::Zero(joints);  // the last sample outside the band + 1, per joint (exact integers)
+  std::size_t saturated_any = 0;
+  for (std::size_t k = 0; k < trace.size(); ++k) {
+    const V e = trace.q_d.sample<N>(k) - trace.q.sample<N>(k);
+    joint_sq += e.cwiseAbs2();
+    joint_max = joint_max.cwiseMax(e.cwiseAbs());
+    for (int i = 0; i < joints; ++i)
+      if (std::abs(e[i]) > joint_band) last_out[i] = static_cast<double>(k + 1);
+    effort_sum += trace.tau.sample<N>(k).cwiseAbs2();
+    const Eigen::Array<bool, N, 1, 0, N == Eigen::Dynamic ? kMaxJoints : N, 1> over =
+        trace.tau_cmd.sample<N>(k).cwiseAbs().array() > limit.array();
+    saturated += over.template cast<double>().matrix();
+    if (over.any()) ++saturated_any;
+    sliding_sq += trace.s.sample<N>(k).cwiseAbs2();
+  }
+  return {joint_sq, joint_max, last_out, effort_sum, saturated, sliding_sq, saturated_any};
+}
+
+/// The sum over joints. A 6-joint vector is summed as Eigen sums a Vec6 (its pairwise order), so
+/// that the UR sets' totals keep the bits they had before arms of other sizes came (issue #20).
+double joint_sum(const VecN& v) { return v.size() == kDof ? Vec6(v).sum() : v.sum(); }
+
 }  // namespace
 
-Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz, std::size_t steady_from) {
+Chattering chattering_of(const JointSeries& tau, double dt, double cutoff_hz, std::size_t steady_from) {
   Chattering c;
-  Vec6 variation = Vec6::Zero();
+  const int joints = tau.joints();
+  VecN variation = VecN::Zero(joints);
   for (std::size_t k = 1; k < tau.size(); ++k) variation += (tau[k] - tau[k - 1]).cwiseAbs();
   c.torque_variation = variation / (static_cast<double>(tau.size()) * dt);
-  c.torque_variation_total = c.torque_variation.sum();
+  c.torque_variation_total = joint_sum(c.torque_variation);
   // the share over the run (docs/METRICS.md, "High-frequency power share"); the averaged power
   // over the steady window (the whole run when the window is empty)
   const Band run = band_power(tau, 0, dt, cutoff_hz);
   double high_all = 0, total_all = 0;
-  for (int i = 0; i < kDof; ++i) {
+  c.hf_power_share.resize(joints);
+  for (int i = 0; i < joints; ++i) {
     c.hf_power_share[i] = run.total[i] > 0 ? run.high[i] / run.total[i] : 0.0;
     high_all += run.high[i];
     total_all += run.total[i];
@@ -133,7 +189,7 @@ Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_
   c.averaged_power = steady_from > 0 && steady_from < tau.size()
                          ? band_power(tau, steady_from, dt, cutoff_hz).mean_square
                          : run.mean_square;
-  c.averaged_power_total = c.averaged_power.sum();
+  c.averaged_power_total = joint_sum(c.averaged_power);
   return c;
 }
 
@@ -154,11 +210,15 @@ std::size_t chatter_fft_length(std::size_t samples) {
   return m;
 }
 
-Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const MetricOptions& options) {
+Metrics compute_metrics(const Trace& trace, const VecN& torque_limit, const MetricOptions& options) {
   options.validate(Where("metric options", "metrics"));
   check_trace(trace, torque_limit);
+  const int joints = static_cast<int>(torque_limit.size());
   Metrics m;
   m.options = options;
+  for (VecN* v : {&m.joint_rms, &m.joint_max, &m.joint_convergence_time, &m.effort, &m.saturation_time, &m.sliding_rms,
+                  &m.chattering.torque_variation, &m.chattering.hf_power_share, &m.chattering.averaged_power})
+    v->setZero(joints);
   const std::size_t n = trace.size();
   if (n == 0) return m;
 
@@ -198,34 +258,21 @@ Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const Metr
   m.tool_convergence_time = static_cast<double>(tool_last_out) * dt;
   m.tool_converged = tool_last_out < n;
 
-  // One pass over the joint-space quantities.
-  const Vec6 limit = torque_limit * (1.0 + 1e-12);  // tolerance: a torque clamped to the limit
-  Vec6 joint_sq = Vec6::Zero(), joint_max = Vec6::Zero();
-  Vec6 effort_sum = Vec6::Zero(), saturated = Vec6::Zero(), sliding_sq = Vec6::Zero();
-  Vec6 joint_last_out = Vec6::Zero();  // as tool_last_out, per joint (exact integers)
-  std::size_t saturated_any = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec6 e = trace.q_d[k] - trace.q[k];
-    joint_sq += e.cwiseAbs2();
-    joint_max = joint_max.cwiseMax(e.cwiseAbs());
-    for (int i = 0; i < kDof; ++i)
-      if (std::abs(e[i]) > options.joint_band) joint_last_out[i] = static_cast<double>(k + 1);
-    const Vec6& tau = trace.tau[k];
-    effort_sum += tau.cwiseAbs2();
-    const Eigen::Array<bool, kDof, 1> over = trace.tau_cmd[k].cwiseAbs().array() > limit.array();
-    saturated += over.cast<double>().matrix();
-    if (over.any()) ++saturated_any;
-    sliding_sq += trace.s[k].cwiseAbs2();
-  }
+  // One pass over the joint-space quantities (six joints at compile time on a UR set).
+  JointSums sums = joints == kDof ? joint_pass<kDof>(trace, torque_limit, options.joint_band)
+                                  : joint_pass<Eigen::Dynamic>(trace, torque_limit, options.joint_band);
+  const VecN &joint_sq = sums.joint_sq, &joint_max = sums.joint_max, &joint_last_out = sums.last_out;
+  const VecN &effort_sum = sums.effort, &saturated = sums.saturated, &sliding_sq = sums.sliding_sq;
+  const std::size_t saturated_any = sums.saturated_any;
   m.joint_rms = (joint_sq / nd).cwiseSqrt();
   m.joint_max = joint_max;
   m.joint_convergence_time = joint_last_out * dt;
   m.effort = effort_sum * dt;
-  m.effort_total = m.effort.sum();
+  m.effort_total = joint_sum(m.effort);
   m.saturation_time = saturated * dt;
   m.saturation_time_any = static_cast<double>(saturated_any) * dt;
   m.sliding_rms = (sliding_sq / nd).cwiseSqrt();
-  m.sliding_rms_total = std::sqrt(sliding_sq.sum() / nd);
+  m.sliding_rms_total = std::sqrt(joint_sum(sliding_sq) / nd);
 
   m.chattering = chattering_of(trace.tau, dt, options.chatter_cutoff_hz, steady_from);
   if (trace.real_loop) m.applied = chattering_of(trace.tau_applied, dt, options.chatter_cutoff_hz, steady_from);
@@ -250,6 +297,20 @@ Metrics metrics_from_json(const json& node, const Where& where) {
   Metrics m;
   read_fields(node, where, m, Presence::required);
   m.options.validate(where / "options");
+  // every per-joint array is one value per joint of the same arm
+  const auto joints = m.joint_rms.size();
+  const std::pair<const char*, const VecN*> per_joint[] = {
+      {"joint_error.rms", &m.joint_rms}, {"joint_error.max", &m.joint_max},
+      {"joint_error.convergence_time", &m.joint_convergence_time}, {"effort.per_joint", &m.effort},
+      {"saturation_time.per_joint", &m.saturation_time}, {"sliding.rms", &m.sliding_rms},
+      {"chattering.torque_variation", &m.chattering.torque_variation},
+      {"chattering.hf_power_share", &m.chattering.hf_power_share},
+      {"chattering.averaged_power", &m.chattering.averaged_power}};
+  if (joints < 1) (where / "joint_error.rms").fail("must have one value per joint", "[]");
+  for (const auto& [field, v] : per_joint)
+    if (v->size() != joints)
+      (where / field).fail("must have one value per joint, as joint_error.rms (" + std::to_string(joints) + ")",
+                           format_values(*v));
   return m;
 }
 

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <utility>
 #include <stdexcept>
 
 #include "smctune/detail/fixed_nvector.hpp"
@@ -29,9 +30,8 @@ namespace {
 // bits (tests/test_simulate.cpp); only the loops are unrolled and vectorised, which the library's
 // generic-length loops on 12 elements are not. Every element depends on the same element of the
 // operands only, so the loops may ignore that an operand can be the output (ivdep).
-// Two lengths: the state (q, dq), and (q, dq, tau_a) with an actuator lag.
-constexpr int kLength = 2 * kDof;
-constexpr int kLaggedLength = 3 * kDof;
+// Every length of an arm of 1 to kMaxJoints joints: the state (q, dq), 2n, and (q, dq, tau_a) with
+// an actuator lag, 3n.
 
 template <int N, class F>
 inline void each(F&& f) {
@@ -112,21 +112,32 @@ void install_ops(N_Vector v) {
 
 }  // namespace
 
+namespace {
+template <int... L>
+bool install_length(N_Vector v, std::integer_sequence<int, L...>) {
+  const sunindextype n = NV_LENGTH_S(v);
+  return ((n == L + 1 && n % 2 == 0 ? (install_ops<L + 1>(v), true) : false) || ...) ||
+         ((n == L + 1 && n % 3 == 0 ? (install_ops<L + 1>(v), true) : false) || ...);
+}
+}  // namespace
+
 void detail::use_fixed_length_ops(N_Vector v) {
-  if (NV_LENGTH_S(v) == kLength) install_ops<kLength>(v);
-  else if (NV_LENGTH_S(v) == kLaggedLength) install_ops<kLaggedLength>(v);
-  else throw std::logic_error("use_fixed_length_ops: wrong length");
+  if (!install_length(v, std::make_integer_sequence<int, 3 * kMaxJoints>{}))
+    throw std::logic_error("use_fixed_length_ops: wrong length");
 }
 
-struct PlantIntegrator::Impl {
-  const RobotModel& model;
+template <class Arm>
+struct BasicPlantIntegrator<Arm>::Impl {
+  using Model = typename Arm::Model;
+  const Model& model;
   IntegratorOptions options;
   const double lag;  // actuator time constant T_a [s], 0: none (the state is (q, dq))
-  const int length;  // of the state vector: 12, or 18 with the actuator torque tau_a
+  const int n;       // joints
+  const int length;  // of the state vector: 2n, or 3n with the actuator torque tau_a
   int substeps;      // rk4 steps per advance: options.substeps unless set_substeps changed it
-  Workspace ws;
-  Vec6 tau = Vec6::Zero();      // the torque on the joint (no lag), or the external part (lag)
-  Vec6 command = Vec6::Zero();  // with a lag: the command the actuator follows
+  typename Arm::Workspace ws;
+  Vec tau = Vec::Zero(n);      // the torque on the joint (no lag), or the external part (lag)
+  Vec command = Vec::Zero(n);  // with a lag: the command the actuator follows
   SUNContext ctx = nullptr;
   N_Vector y = nullptr;
   void* mem = nullptr;
@@ -140,17 +151,22 @@ struct PlantIntegrator::Impl {
   bool stop_time_set = false;  // since the last restart (SUNDIALS 6.4.1 cannot clear it)
   // M(q) and C dq + G at `start` (the state an interval starts from), given by the caller for
   // this interval: a right-hand side at exactly that state only solves with them.
-  const Mat6* start_M = nullptr;
-  const Vec6* start_nle = nullptr;
-  double start[2 * kDof] = {};
+  const Mat* start_M = nullptr;
+  const Vec* start_nle = nullptr;
+  double start[2 * kMaxJoints] = {};
   long terms_reused = 0;
 
   const bool has_friction;
 
-  Impl(const RobotModel& m, const IntegratorOptions& o, double actuator_lag)
-      : model(m), options(o), lag(actuator_lag), length(actuator_lag > 0 ? kLaggedLength : kLength),
+  Impl(const Model& m, const IntegratorOptions& o, double actuator_lag)
+      : model(m), options(o), lag(actuator_lag), n(dof(m)), length((actuator_lag > 0 ? 3 : 2) * dof(m)),
         substeps(o.substeps),
-        has_friction(m.params().friction.any()) {}
+        has_friction(smctune::has_friction(m)) {}
+  /// The joints, known at compile time on a UR set.
+  int joints() const {
+    if constexpr (Arm::kJoints > 0) return Arm::kJoints;
+    else return n;
+  }
 
   // x = (q, dq), dx = (dq, FD(q, dq, tau)); with a lag x = (q, dq, tau_a), the joint torque is
   // tau_a + tau and d tau_a/dt = (command - tau_a) / T_a. Exceptions never cross into SUNDIALS.
@@ -158,28 +174,29 @@ struct PlantIntegrator::Impl {
     auto* self = static_cast<Impl*>(user);
     const double* x = NV_DATA_S(y);
     double* dx = NV_DATA_S(ydot);
-    const Eigen::Map<const Vec6> q(x), dq(x + kDof);
+    const int n = self->joints();
+    const Eigen::Map<const Vec> q(x, n), dq(x + n, n);
     try {
-      const bool at_start = self->start_M && std::memcmp(x, self->start, sizeof self->start) == 0;
+      const bool at_start = self->start_M && std::memcmp(x, self->start, 2 * n * sizeof(double)) == 0;
       if (at_start) ++self->terms_reused;
       // joint friction of the plant, if any, as a torque opposing dq (docs/SIMULATION.md)
-      Vec6 tau_friction;
-      const Vec6* tau = &self->tau;
+      Vec tau_friction(n);
+      const Vec* tau = &self->tau;
       if (self->lag > 0) {
-        const Eigen::Map<const Vec6> tau_a(x + 2 * kDof);
+        const Eigen::Map<const Vec> tau_a(x + 2 * n, n);
         tau_friction = tau_a + self->tau;
-        if (self->has_friction) tau_friction -= self->model.params().friction.torque(dq);
+        if (self->has_friction) tau_friction -= friction_torque(self->model, dq);
         tau = &tau_friction;
-        Eigen::Map<Vec6>(dx + 2 * kDof) = (self->command - tau_a) / self->lag;
+        Eigen::Map<Vec>(dx + 2 * n, n) = (self->command - tau_a) / self->lag;
       } else if (self->has_friction) {
-        tau_friction = self->tau - self->model.params().friction.torque(dq);
+        tau_friction = self->tau - friction_torque(self->model, dq);
         tau = &tau_friction;
       }
-      const Vec6 qdd = at_start ? forward_dynamics(*self->start_M, *self->start_nle, *tau)
-                                : forward_dynamics(self->model, self->ws, q, dq, *tau);
+      const Vec qdd = at_start ? forward_dynamics_from_terms(self->model, self->ws, *self->start_M, *self->start_nle, *tau)
+                               : forward_dynamics(self->model, self->ws, q, dq, *tau);
       ++self->rhs_evals;
       if (!qdd.allFinite()) return 1;  // recoverable: the solver may retry a smaller step
-      Eigen::Map<Vec6> dq_out(dx), qdd_out(dx + kDof);
+      Eigen::Map<Vec> dq_out(dx, n), qdd_out(dx + n, n);
       dq_out = dq;
       qdd_out = qdd;
       return 0;
@@ -203,8 +220,9 @@ struct PlantIntegrator::Impl {
   }
 };
 
-PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options,
-                                 double actuator_lag)
+template <class Arm>
+BasicPlantIntegrator<Arm>::BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options,
+                                                double actuator_lag)
     : impl_(std::make_unique<Impl>(plant, options, actuator_lag)) {
   options.validate(Where("integrator options", "simulation"));
   if (!(actuator_lag >= 0 && std::isfinite(actuator_lag)))
@@ -241,41 +259,53 @@ PlantIntegrator::PlantIntegrator(const RobotModel& plant, const IntegratorOption
   }
 }
 
-PlantIntegrator::~PlantIntegrator() = default;
+template <class Arm>
+BasicPlantIntegrator<Arm>::~BasicPlantIntegrator() = default;
 
-void PlantIntegrator::set_substeps(int substeps) {
+template <class Arm>
+void BasicPlantIntegrator<Arm>::set_substeps(int substeps) {
   if (substeps < 1 || substeps > kMaxSubsteps) throw std::logic_error("PlantIntegrator: substeps out of range");
   impl_->substeps = substeps;
 }
 
-long PlantIntegrator::rhs_evaluations() const { return impl_->rhs_evals; }
-long PlantIntegrator::restarts() const { return impl_->restarts; }
-long PlantIntegrator::terms_reused() const { return impl_->terms_reused; }
+template <class Arm>
+long BasicPlantIntegrator<Arm>::rhs_evaluations() const { return impl_->rhs_evals; }
+template <class Arm>
+long BasicPlantIntegrator<Arm>::restarts() const { return impl_->restarts; }
+template <class Arm>
+long BasicPlantIntegrator<Arm>::terms_reused() const { return impl_->terms_reused; }
 
-bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
+template <class Arm>
+bool BasicPlantIntegrator<Arm>::advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq) {
   if (impl_->lag > 0) throw std::logic_error("PlantIntegrator: a plant with an actuator lag takes advance_actuated");
   return advance(t0, t1, tau, q, dq, nullptr, nullptr, nullptr);
 }
 
-bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq,
-                              const Mat6& M, const Vec6& nle) {
+template <class Arm>
+bool BasicPlantIntegrator<Arm>::advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat& M,
+                                        const Vec& nle) {
   if (impl_->lag > 0) throw std::logic_error("PlantIntegrator: a plant with an actuator lag takes advance_actuated");
   return advance(t0, t1, tau, q, dq, &M, &nle, nullptr);
 }
 
-bool PlantIntegrator::advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external,
-                                       Vec6& q, Vec6& dq, Vec6& tau_a, const Mat6* M, const Vec6* nle) {
+template <class Arm>
+bool BasicPlantIntegrator<Arm>::advance_actuated(double t0, double t1, const Vec& command, const Vec& external, Vec& q,
+                                                 Vec& dq, Vec& tau_a, const Mat* M, const Vec* nle) {
   if (!(impl_->lag > 0)) throw std::logic_error("PlantIntegrator: advance_actuated needs an actuator lag");
   impl_->command = command;
   return advance(t0, t1, external, q, dq, M, nle, &tau_a);
 }
 
-bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq,
-                              const Mat6* M, const Vec6* nle, Vec6* tau_a) {
+template <class Arm>
+bool BasicPlantIntegrator<Arm>::advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat* M,
+                                        const Vec* nle, Vec* tau_a) {
   Impl& s = *impl_;
+  const int n = s.joints();
+  if (tau.size() != n || q.size() != n || dq.size() != n)
+    throw std::invalid_argument("PlantIntegrator: expected " + std::to_string(n) + " joint values");
   s.tau = tau;  // read by every right-hand side of this interval
   double* x = NV_DATA_S(s.y);
-  Eigen::Map<Vec6> q_state(x), dq_state(x + kDof);
+  Eigen::Map<Vec> q_state(x, n), dq_state(x + n, n);
   // rk4 continues from the state it holds when the caller passes that state back at the time it
   // stopped: every RK4 stage, the first included, is evaluated afresh in each step, so the held
   // torque of the previous interval is never reused (docs/SIMULATION.md). Otherwise (a run starts,
@@ -283,15 +313,15 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   // adaptive method (its step-size history and its first-same-as-last end-of-step derivative belong
   // to the previous torque), restart.
   const bool resume = s.options.method == IntegratorMethod::rk4 && s.held && t0 == s.t_held &&
-                      std::memcmp(x, q.data(), kDof * sizeof(double)) == 0 &&
-                      std::memcmp(x + kDof, dq.data(), kDof * sizeof(double)) == 0 &&
-                      (!tau_a || std::memcmp(x + 2 * kDof, tau_a->data(), kDof * sizeof(double)) == 0);
+                      std::memcmp(x, q.data(), n * sizeof(double)) == 0 &&
+                      std::memcmp(x + n, dq.data(), n * sizeof(double)) == 0 &&
+                      (!tau_a || std::memcmp(x + 2 * n, tau_a->data(), n * sizeof(double)) == 0);
   s.held = false;
   int flag = ARK_SUCCESS;
   if (!resume) {
     q_state = q;
     dq_state = dq;
-    if (tau_a) Eigen::Map<Vec6>(x + 2 * kDof) = *tau_a;
+    if (tau_a) Eigen::Map<Vec>(x + 2 * n, n) = *tau_a;
     flag = ARKStepReset(s.mem, t0, s.y);  // also clears the stop time
     s.stop_time_set = false;
     ++s.restarts;
@@ -311,8 +341,8 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   s.start_M = M;
   s.start_nle = nle;
   if (M) {
-    std::memcpy(s.start, q.data(), kDof * sizeof(double));
-    std::memcpy(s.start + kDof, dq.data(), kDof * sizeof(double));
+    std::memcpy(s.start, q.data(), n * sizeof(double));
+    std::memcpy(s.start + n, dq.data(), n * sizeof(double));
   }
   realtype tret = t0;
   if (flag == ARK_SUCCESS)
@@ -331,7 +361,7 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   }
   q = q_state;
   dq = dq_state;
-  if (tau_a) *tau_a = Eigen::Map<const Vec6>(x + 2 * kDof);
+  if (tau_a) *tau_a = Eigen::Map<const Vec>(x + 2 * n, n);
   if (!q.allFinite() || !dq.allFinite() || (tau_a && !tau_a->allFinite())) {
     error_ = "non-finite plant state at t = " + std::to_string(t1);
     return false;
@@ -345,5 +375,8 @@ bool PlantIntegrator::advance(double t0, double t1, const Vec6& tau, Vec6& q, Ve
   s.t_held = t1;
   return true;
 }
+
+template class BasicPlantIntegrator<UrArm>;
+template class BasicPlantIntegrator<ChainArm>;
 
 }  // namespace smctune

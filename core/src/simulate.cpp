@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/arm.hpp"
 #include "smctune/dynamics.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
@@ -14,30 +15,72 @@ namespace smctune {
 
 using nlohmann::json;
 
+namespace {
+
+/// The model spec as a model: its engine keys (the plant's only) left out.
+nlohmann::json model_json(const ModelSpec& spec) {
+  json j = to_json(spec);
+  for (const char* key : {"engine", "integrator", "timestep"}) j.erase(key);
+  return j;
+}
+
+}  // namespace
+
 PreparedExperiment::PreparedExperiment(Experiment e, const Where& at, const Reference* built)
-    : experiment(std::move(e)),
-      plant(experiment.plant.resolve(at / "plant")),
-      controller_model(experiment.controller_model.resolve(at / "controller_model")),
-      reference(built ? *built : make_reference(controller_model, experiment.reference, at)),
-      plant_is_controller_model(to_json(plant.params()) == to_json(controller_model.params())) {
+    : experiment(std::move(e)) {
+  const ModelSpec& p = experiment.plant;
+  const ModelSpec& c = experiment.controller_model;
+  if (p.is_urdf()) {
+    chain_plant.emplace(p.resolve_urdf(at / "plant"));
+    chain_controller_model.emplace(c.resolve_urdf(at / "controller_model"));
+    reference = built ? *built : make_reference(*chain_controller_model, experiment.reference, at);
+    plant_is_controller_model = model_json(p) == model_json(c);
+    initial_error = for_joints(experiment.initial_error, chain_plant->dof(), at / "initial_error");
+  } else {
+    plant.emplace(p.resolve(at / "plant"));
+    controller_model.emplace(c.resolve(at / "controller_model"));
+    reference = built ? *built : make_reference(*controller_model, experiment.reference, at);
+    plant_is_controller_model = to_json(plant->params()) == to_json(controller_model->params());
+    initial_error = for_joints(experiment.initial_error, kDof, at / "initial_error");
+  }
   if (experiment.plant.engine == PlantEngine::mujoco) {
+    if (p.is_urdf())
+      (at / "plant" / "engine").fail("\"mujoco\" runs DH parameter sets only, so far (issue #20)", "\"mujoco\"");
     check_plant_engine(experiment, at / "plant");
     MujocoOptions options = experiment.plant.mujoco;
     if (experiment.loop) options.actuator_time_constant = experiment.loop->actuator_time_constant;
-    mujoco = std::make_shared<const MujocoModel>(plant.params(), options, at / "plant");
+    mujoco = std::make_shared<const MujocoModel>(plant->params(), options, at / "plant");
   }
+}
+
+VecN PreparedExperiment::torque_limit() const {
+  return is_urdf() ? chain_controller_model->torque_limit() : VecN(controller_model->params().torque_limit);
+}
+
+const std::string& PreparedExperiment::controller_model_name() const {
+  return is_urdf() ? chain_controller_model->name() : controller_model->name();
 }
 
 // ---- disturbance ------------------------------------------------------------------------------
 
 Disturbance::Disturbance(const DisturbanceSpec& spec) : spec_(spec), rng_(spec.seed) {}
 
+template <class Vec>
+void Disturbance::draw(Vec& d) {
+  for (int i = 0; i < d.size(); ++i)
+    d[i] = spec_.amplitude *
+           (spec_.distribution == DisturbanceDistribution::uniform ? uniform01(rng_) : normal_(rng_));
+}
 
 Vec6 Disturbance::next() {
   Vec6 d;
-  for (int i = 0; i < kDof; ++i)
-    d[i] = spec_.amplitude *
-           (spec_.distribution == DisturbanceDistribution::uniform ? uniform01(rng_) : normal_(rng_));
+  draw(d);
+  return d;
+}
+
+VecN Disturbance::next(int joints) {
+  VecN d(joints);
+  draw(d);
   return d;
 }
 
@@ -59,15 +102,25 @@ std::string seconds(double t) {
 namespace {
 
 /// The plant engine of a run: ours (SUNDIALS over our dynamics) or MuJoCo, with memory of its own.
-std::unique_ptr<Plant> make_plant(const PreparedExperiment& px, double lag) {
+std::unique_ptr<Plant> make_plant(const PreparedExperiment& px, const RobotModel& plant, double lag) {
   if (px.mujoco) return std::make_unique<MujocoPlant>(*px.mujoco);
-  return std::make_unique<PlantIntegrator>(px.plant, px.experiment.sim.integrator, lag);
+  return std::make_unique<PlantIntegrator>(plant, px.experiment.sim.integrator, lag);
 }
+std::unique_ptr<ChainPlant> make_plant(const PreparedExperiment& px, const ChainArmModel& plant, double lag) {
+  return std::make_unique<ChainPlantIntegrator>(plant, px.experiment.sim.integrator, lag);
+}
+
+/// The experiment's plant and controller model of the arm kind `Arm`.
+const RobotModel& plant_of(const PreparedExperiment& px, UrArm) { return *px.plant; }
+const ChainArmModel& plant_of(const PreparedExperiment& px, ChainArm) { return *px.chain_plant; }
+const RobotModel& controller_model_of(const PreparedExperiment& px, UrArm) { return *px.controller_model; }
+const ChainArmModel& controller_model_of(const PreparedExperiment& px, ChainArm) { return *px.chain_controller_model; }
 
 /// What the controller gets at sample k: the state as the sensor reads it (exactly, without one),
 /// the reference, and the disturbance if the controller knows it.
-void fill_input(ControlInput& in, const PreparedExperiment& px, std::size_t k, const Vec6& q, const Vec6& dq,
-                const Vec6& tau_d, Sensor* sensor) {
+template <class Arm, class Vec = typename Arm::Vec>
+void fill_input(BasicControlInput<Arm>& in, const PreparedExperiment& px, std::size_t k, const Vec& q, const Vec& dq,
+                const Vec& tau_d, BasicSensor<Vec>* sensor) {
   const Reference& ref = px.reference;
   in.t = ref.t[k];
   if (sensor) {
@@ -76,28 +129,31 @@ void fill_input(ControlInput& in, const PreparedExperiment& px, std::size_t k, c
     in.q = q;
     in.dq = dq;
   }
-  in.q_d = ref.q[k];
-  in.dq_d = ref.dq[k];
-  in.qdd_d = ref.qdd[k];
-  in.tau_d_known = px.experiment.disturbance.known_to_controller ? tau_d : Vec6::Zero();
+  in.q_d = ref.q.sample<Arm::kJoints>(k);
+  in.dq_d = ref.dq.sample<Arm::kJoints>(k);
+  in.qdd_d = ref.qdd.sample<Arm::kJoints>(k);
+  if (px.experiment.disturbance.known_to_controller) in.tau_d_known = tau_d;
+  else in.tau_d_known.setZero();
 }
 
 /// What the loop records at sample k: the state, the reference, the command and the torques, and
 /// under a real loop what the controller read and what acts on the joints just after t_k (the
 /// actuator's torque, or the held command).
-void record(Trace& tr, const PreparedExperiment& px, std::size_t k, const Vec6& q, const Vec6& dq, const ControlInput& in,
-            const ControlOutput& out, const Vec6& tau_d, const Transport* transport, double lag, const Vec6& tau_a) {
+template <class Arm, class Vec = typename Arm::Vec>
+void record(Trace& tr, const PreparedExperiment& px, std::size_t k, const Vec& q, const Vec& dq,
+            const BasicControlInput<Arm>& in, const BasicControlOutput<Arm>& out, const Vec& tau_d,
+            const BasicTransport<Vec>* transport, double lag, const Vec& tau_a, const Vec3& p) {
   const Reference& ref = px.reference;
   tr.t.push_back(ref.t[k]);
   tr.q.push_back(q);
   tr.dq.push_back(dq);
-  tr.q_d.push_back(ref.q[k]);
-  tr.dq_d.push_back(ref.dq[k]);
+  tr.q_d.push_back(ref.q.sample<Arm::kJoints>(k));
+  tr.dq_d.push_back(ref.dq.sample<Arm::kJoints>(k));
   tr.tau.push_back(out.tau);
   tr.tau_cmd.push_back(out.tau_cmd);
   tr.tau_d.push_back(tau_d);
   tr.s.push_back(out.s);
-  tr.p.push_back(tool_position(px.plant, q));
+  tr.p.push_back(p);
   tr.p_d.push_back(ref.p_d[k]);
   if (transport) {
     tr.q_m.push_back(in.q);
@@ -123,11 +179,12 @@ struct RealPeriod {
 
 /// Advances the plant through a real loop's period: one held torque per part, [t_k, t_k + split)
 /// the older command, then the newer (the model terms M, nle of the sample only for the first).
-bool advance_real_loop(Plant& plant, const Transport& transport, const RealPeriod& p, const Mat6* M, const Vec6* nle,
-                       const Vec6& tau_d, Vec6& q, Vec6& dq, Vec6& tau_a) {
-  auto part = [&](double a, double b, const Vec6& held, bool at_sample) {
-    const Mat6* m = at_sample ? M : nullptr;
-    const Vec6* c = at_sample ? nle : nullptr;
+template <class Arm, class Vec = typename Arm::Vec, class Mat = typename Arm::Mat>
+bool advance_real_loop(BasicPlant<Arm>& plant, const BasicTransport<Vec>& transport, const RealPeriod& p, const Mat* M,
+                       const Vec* nle, const Vec& tau_d, Vec& q, Vec& dq, Vec& tau_a) {
+  auto part = [&](double a, double b, const Vec& held, bool at_sample) {
+    const Mat* m = at_sample ? M : nullptr;
+    const Vec* c = at_sample ? nle : nullptr;
     if (p.lag > 0) return plant.advance_actuated(a, b, held, tau_d, q, dq, tau_a, m, c);
     return m ? plant.advance(a, b, held + tau_d, q, dq, *m, *c) : plant.advance(a, b, held + tau_d, q, dq);
   };
@@ -139,48 +196,53 @@ bool advance_real_loop(Plant& plant, const Transport& transport, const RealPerio
   return first && part(p.t + split, p.t1, transport.newer(), false);
 }
 
-}  // namespace
-
-SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& tr) {
+template <class Arm>
+SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controller, Trace& tr) {
+  using Vec = typename Arm::Vec;
+  using Mat = typename Arm::Mat;
   const Experiment& ex = px.experiment;
   const Reference& ref = px.reference;
+  const auto& plant_model = plant_of(px, Arm{});
+  const auto& controller_model = controller_model_of(px, Arm{});
+  const int joints = px.joints();
   const std::size_t n = ref.size();
   // The loop's stages (loop.hpp), only when one of its elements is on: the ideal loop runs as it
   // always has, bit for bit.
   const LoopProfile* loop = ex.loop && !ex.loop->ideal() ? &*ex.loop : nullptr;
   const double lag = loop ? loop->actuator_time_constant : 0.0;
-  const std::unique_ptr<Plant> plant_engine = make_plant(px, lag);
-  Plant& plant = *plant_engine;
+  const auto plant_engine = make_plant(px, plant_model, lag);
+  BasicPlant<Arm>& plant = *plant_engine;
+  typename Arm::Workspace ws;
   Disturbance disturbance(ex.disturbance);
   controller.reset();
   tr.clear();
   tr.dt = ref.dt;
   tr.real_loop = loop != nullptr;
-  tr.reserve(n);
+  tr.reserve(n, joints);
 
   SimResult res;
-  Vec6 q = ref.q[0] - ex.initial_error, dq = ref.dq[0];
+  Vec q = ref.q.sample<Arm::kJoints>(0) - Vec(px.initial_error), dq = ref.dq.sample<Arm::kJoints>(0);
   // Before the first command takes effect the arm is held by the controller model's gravity torque
   // at q(0): the transport's and the rate limiter's previous command and the actuator's state.
-  std::optional<Sensor> sensor;
-  std::optional<Transport> transport;
-  Vec6 tau_a = Vec6::Zero();
+  std::optional<BasicSensor<Vec>> sensor;
+  std::optional<BasicTransport<Vec>> transport;
+  Vec tau_a = Vec::Zero(joints);
   int first_part_steps = 1, second_part_steps = 1;
   if (loop) {
-    Workspace ws;
-    const Vec6 hold = gravity_torque(px.controller_model, ws, q);
-    sensor.emplace(*loop, ref.dt);
+    const Vec hold = gravity_torque(controller_model, ws, q);
+    sensor.emplace(*loop, ref.dt, joints);
     transport.emplace(*loop, ref.dt, hold);
     tau_a = hold;
     split_substeps(ex.sim.integrator.substeps, transport->split(), ref.dt, first_part_steps, second_part_steps);
   }
   // The controller's M and C dq + G belong to the plant's state only when it reads that state.
   const bool reuse_terms = px.plant_is_controller_model && (!loop || loop->exact_sensor());
-  ControlInput in;
-  ControlOutput out;
+  BasicControlInput<Arm> in(joints);
+  BasicControlOutput<Arm> out(joints);
+  const Vec no_disturbance = Vec::Zero(joints);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = ref.t[k];
-    const Vec6 tau_d = ex.disturbance.enabled ? disturbance.next() : Vec6::Zero();
+    const Vec tau_d = ex.disturbance.enabled ? Vec(disturbance.next(joints)) : no_disturbance;
     fill_input(in, px, k, q, dq, tau_d, loop ? &*sensor : nullptr);
     controller.compute(in, ref.dt, out);
     if (!out.tau_cmd.allFinite() || !out.s.allFinite()) {  // e.g. absurd gains overflow
@@ -190,12 +252,13 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
     }
     if (loop) transport->push(out.tau);
 
-    record(tr, px, k, q, dq, in, out, tau_d, loop ? &*transport : nullptr, lag, tau_a);
+    record(tr, px, k, q, dq, in, out, tau_d, loop ? &*transport : nullptr, lag, tau_a,
+           tool_position(plant_model, ws, q));
     res.t_end = t;
     if (k + 1 == n) break;
 
     const double t1 = ref.t[k + 1];
-    const Mat6* M = reuse_terms && out.model_terms ? &out.M : nullptr;
+    const Mat* M = reuse_terms && out.model_terms ? &out.M : nullptr;
     const bool advanced =
         !loop ? (M ? plant.advance(t, t1, out.tau + tau_d, q, dq, *M, out.nle) : plant.advance(t, t1, out.tau + tau_d, q, dq))
               : advance_real_loop(plant, *transport, {t, t1, lag, first_part_steps, second_part_steps}, M,
@@ -213,12 +276,29 @@ SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& 
     }
   }
   res.rhs_evaluations = plant.rhs_evaluations();
-  res.metrics = compute_metrics(tr, px.controller_model.params().torque_limit, ex.sim.metrics);
+  res.metrics = compute_metrics(tr, px.torque_limit(), ex.sim.metrics);
   return res;
 }
 
+}  // namespace
+
+SimResult simulate(const PreparedExperiment& px, Controller& controller, Trace& tr) {
+  if (px.is_urdf()) throw std::invalid_argument("simulate: a controller for a DH set on a URDF arm's experiment");
+  return run_loop<UrArm>(px, controller, tr);
+}
+
+SimResult simulate(const PreparedExperiment& px, ChainController& controller, Trace& tr) {
+  if (!px.is_urdf()) throw std::invalid_argument("simulate: a controller for a URDF arm on a DH set's experiment");
+  return run_loop<ChainArm>(px, controller, tr);
+}
+
 SimResult simulate(const PreparedExperiment& px, const Gains& gains, Trace& trace) {
-  const auto controller = make_controller(px.controller_model, gains);
+  gains.check_joints(px.joints(), Where("gains", ""));
+  if (px.is_urdf()) {
+    const auto controller = make_controller(*px.chain_controller_model, gains);
+    return simulate(px, *controller, trace);
+  }
+  const auto controller = make_controller(*px.controller_model, gains);
   return simulate(px, *controller, trace);
 }
 

@@ -7,9 +7,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "smctune/arm.hpp"
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/kinematics.hpp"
+#include "smctune/path_ik.hpp"
 
 namespace smctune {
 namespace {
@@ -111,39 +113,42 @@ struct DiscreteFilter {
     g0[0] += 1;
   }
 
-  /// Runs C channels of `count` samples each from rest at y0 (column c of u, y, dy, ddy is channel
-  /// c; Eigen::Map over arrays of Vec6 or of double).
+  /// Runs `c` channels (c = C when C is fixed; C = Dynamic: up to kMaxJoints) of `count` samples
+  /// each from rest at y0: sample k of channel j is entry k c + j of u, y, dy and ddy (flat and
+  /// sample-major, as a JointSeries holds joint vectors).
   template <int C>
-  void run(const Eigen::Matrix<double, C, 1>* u, std::size_t count,
-           const Eigen::Matrix<double, C, 1>& y0, Eigen::Matrix<double, C, 1>* y,
-           Eigen::Matrix<double, C, 1>* dy, Eigen::Matrix<double, C, 1>* ddy) const {
+  void run(const double* u, int c, std::size_t count, const double* y0, double* y, double* dy, double* ddy) const {
     switch (n) {  // fixed-size state for each order: several times faster than dynamic sizes
-      case 2: run_fixed<2, C>(u, count, y0, y, dy, ddy); break;
-      case 3: run_fixed<3, C>(u, count, y0, y, dy, ddy); break;
-      case 4: run_fixed<4, C>(u, count, y0, y, dy, ddy); break;
-      case 5: run_fixed<5, C>(u, count, y0, y, dy, ddy); break;
-      default: run_fixed<6, C>(u, count, y0, y, dy, ddy); break;
+      case 2: run_fixed<2, C>(u, c, count, y0, y, dy, ddy); break;
+      case 3: run_fixed<3, C>(u, c, count, y0, y, dy, ddy); break;
+      case 4: run_fixed<4, C>(u, c, count, y0, y, dy, ddy); break;
+      case 5: run_fixed<5, C>(u, c, count, y0, y, dy, ddy); break;
+      default: run_fixed<6, C>(u, c, count, y0, y, dy, ddy); break;
     }
   }
 
  private:
   template <int N, int C>
-  void run_fixed(const Eigen::Matrix<double, C, 1>* u, std::size_t count,
-                 const Eigen::Matrix<double, C, 1>& y0, Eigen::Matrix<double, C, 1>* y,
-                 Eigen::Matrix<double, C, 1>* dy, Eigen::Matrix<double, C, 1>* ddy) const {
+  void run_fixed(const double* u_data, int c, std::size_t count, const double* y0, double* y, double* dy,
+                 double* ddy) const {
+    constexpr int kMaxC = C == Eigen::Dynamic ? kMaxJoints : C;
+    using V = Eigen::Matrix<double, C, 1, 0, kMaxC, 1>;
+    const auto u = [&](std::size_t k) { return Eigen::Map<const V>(u_data + k * static_cast<std::size_t>(c), c); };
+    const auto out = [&](double* v, std::size_t k) { return Eigen::Map<V>(v + k * static_cast<std::size_t>(c), c); };
     const Eigen::Matrix<double, N, N> A = Phi;
     const Eigen::Matrix<double, N, 1> b0 = g0, b1 = g1;
-    Eigen::Matrix<double, N, C> X = Eigen::Matrix<double, N, C>::Zero();  // row j: x_j per channel
-    X.row(0) = y0.transpose();
+    using State = Eigen::Matrix<double, N, C, 0, N, kMaxC>;
+    State X = State::Zero(N, c);  // row j: x_j per channel
+    X.row(0) = Eigen::Map<const V>(y0, c).transpose();
     for (std::size_t k = 0; k < count; ++k) {
-      y[k] = X.row(0).transpose();
-      dy[k] = w * X.row(1).transpose();
+      out(y, k) = X.row(0).transpose();
+      out(dy, k) = w * X.row(1).transpose();
       // order 2: y'' from the differential equation, y'' = w^2 (u - y) - 2 w y'
       if constexpr (N >= 3)
-        ddy[k] = w * w * X.row(2).transpose();
+        out(ddy, k) = w * w * X.row(2).transpose();
       else
-        ddy[k] = w * w * (u[k] - X.row(0).transpose() - 2 * X.row(1).transpose());
-      if (k + 1 < count) X = A * X + b0 * u[k].transpose() + b1 * (u[k + 1] - u[k]).transpose();
+        out(ddy, k) = w * w * (u(k) - X.row(0).transpose() - 2 * X.row(1).transpose());
+      if (k + 1 < count) X = A * X + b0 * u(k).transpose() + b1 * (u(k + 1) - u(k)).transpose();
     }
   }
 };
@@ -180,7 +185,7 @@ void ReferenceSpec::validate(const Where& at) const {
   check_positive(f / "cutoff_hz", filter.cutoff_hz);
   if (filter.order < 2 || filter.order > kMaxOrder) (f / "order").fail("must be an integer in 2..6", std::to_string(filter.order));
 
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
+  for (std::size_t i = 0; i < static_cast<std::size_t>(q_start.size()); ++i)
     (at / "q_start")[i].check_range(q_start[static_cast<Eigen::Index>(i)], -kMaxJointAngle, kMaxJointAngle);
   (at / "duration").check_range(duration, 0, kMaxDuration, true);
   check_positive(at / "dt", dt);
@@ -264,36 +269,60 @@ FilteredSignal filter_signal(const FilterSpec& filter, double dt, const std::vec
   if (filter.order < 2 || filter.order > kMaxOrder || !(filter.cutoff_hz > 0) || !(dt > 0))
     throw InputError("filter_signal: order must be in 2..6, cutoff_hz and dt > 0");
   const DiscreteFilter f(filter, dt);
-  using V1 = Eigen::Matrix<double, 1, 1>;
-  std::vector<V1> u1(u.size()), y(u.size()), dy(u.size()), ddy(u.size());
-  for (std::size_t k = 0; k < u.size(); ++k) u1[k][0] = u[k];
-  f.run<1>(u1.data(), u.size(), V1(y0), y.data(), dy.data(), ddy.data());
   FilteredSignal out;
   out.y.resize(u.size());
   out.dy.resize(u.size());
   out.ddy.resize(u.size());
-  for (std::size_t k = 0; k < u.size(); ++k) {
-    out.y[k] = y[k][0];
-    out.dy[k] = dy[k][0];
-    out.ddy[k] = ddy[k][0];
-  }
+  f.run<1>(u.data(), 1, u.size(), &y0, out.y.data(), out.dy.data(), out.ddy.data());
   return out;
 }
 
 namespace {
 
 /// The filtered reference at sample k within the joints' position range and velocity limit;
-/// joints are named 1..6 in messages (`where`: "<file>: <path>: ").
-void check_limits(const RobotParams& P, const Reference& ref, std::size_t k, const std::string& where) {
-  for (int i = 0; i < kDof; ++i) {
+/// joints are named 1..n in messages (`where`: "<file>: <path>: ").
+void check_limits(const VecN& position_min, const VecN& position_max, const VecN& velocity_limit, const Reference& ref,
+                  std::size_t k, const std::string& where) {
+  for (int i = 0; i < position_min.size(); ++i) {
     const double q = ref.q[k][i], dq = ref.dq[k][i];
     const std::string joint = "joint " + std::to_string(i + 1);
-    if (q < P.position_min[i] || q > P.position_max[i])
+    if (q < position_min[i] || q > position_max[i])
       throw InputError(where + joint + " leaves its position range at t = " + num(ref.t[k]) + " s (q = " + num(q) +
-                       " rad, range [" + num(P.position_min[i]) + ", " + num(P.position_max[i]) + "])");
-    if (std::abs(dq) > P.velocity_limit[i])
+                       " rad, range [" + num(position_min[i]) + ", " + num(position_max[i]) + "])");
+    if (std::abs(dq) > velocity_limit[i])
       throw InputError(where + joint + " exceeds its velocity limit at t = " + num(ref.t[k]) + " s (dq = " + num(dq) +
-                       " rad/s, limit " + num(P.velocity_limit[i]) + " rad/s)");
+                       " rad/s, limit " + num(velocity_limit[i]) + " rad/s)");
+  }
+}
+
+/// The samples of a reference of `joints` joints, before the IK fills q_ik.
+Reference sampled_reference(const ReferenceSpec& spec, int joints, const Mat3& orientation) {
+  const std::size_t N = sample_count(spec.duration, spec.dt);
+  Reference ref;
+  ref.dt = spec.dt;
+  ref.orientation = orientation;
+  ref.t.resize(N);
+  ref.p_path.resize(N);
+  ref.q_ik = JointSeries(N, joints);
+  ref.q = JointSeries(N, joints);
+  ref.dq = JointSeries(N, joints);
+  ref.qdd = JointSeries(N, joints);
+  ref.p_d.resize(N);
+  return ref;
+}
+
+/// Joint-space filter, each joint from rest at q_ik[0]; the input is linearly interpolated between
+/// samples (smoother than a hold, and no half-sample delay) and the filter integrated exactly.
+/// Then the limits at every sample, and the tool point tracked, p_d = tool(q).
+template <int C, class Tool>
+void filter_reference(Reference& ref, const ReferenceSpec& spec, const VecN& position_min, const VecN& position_max,
+                      const VecN& velocity_limit, const std::string& where, Tool&& tool) {
+  const DiscreteFilter filter(spec.filter, spec.dt);
+  const std::size_t N = ref.size();
+  filter.run<C>(ref.q_ik.data(), ref.q_ik.joints(), N, ref.q_ik.data(), ref.q.data(), ref.dq.data(), ref.qdd.data());
+  for (std::size_t k = 0; k < N; ++k) {
+    check_limits(position_min, position_max, velocity_limit, ref, k, where);
+    ref.p_d[k] = tool(ref.q[k]);
   }
 }
 
@@ -301,31 +330,24 @@ void check_limits(const RobotParams& P, const Reference& ref, std::size_t k, con
 
 Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, const Where& at) {
   spec.validate(at / "reference");
+  if (spec.q_start.size() != kDof)
+    (at / "reference" / "q_start")
+        .fail("must have " + std::to_string(kDof) + " values, one per joint of " + model.name(), format_values(spec.q_start));
   const std::string where = at.file() + ": " + (at / "reference").path() + ": ";
   const PathSpec path = scaled_path(spec.path, model, at / "reference" / "path");  // fitted to the arm
-  const Pose T0 = tool_pose(model, spec.q_start);
+  const Vec6 q_start = spec.q_start;
+  const Pose T0 = tool_pose(model, q_start);
   const Vec3 centre = path.centre_from_start ? Vec3(T0.translation() + path.centre_offset)
                                              : path.centre;
-  const std::size_t N = sample_count(spec.duration, spec.dt);
-
-  Reference ref;
-  ref.dt = spec.dt;
-  ref.orientation = path.orientation_from_start ? Mat3(T0.linear()) : path.orientation;
-  ref.t.resize(N);
-  ref.p_path.resize(N);
-  ref.q_ik.resize(N);
-  ref.q.resize(N);
-  ref.dq.resize(N);
-  ref.qdd.resize(N);
-  ref.p_d.resize(N);
+  Reference ref = sampled_reference(spec, kDof, path.orientation_from_start ? Mat3(T0.linear()) : path.orientation);
 
   // Cartesian path -> IK, nearest branch to the previous sample (q_start for the first).
   PathNoise noise(path);
   Pose target = Pose::Identity();
   target.linear() = ref.orientation;
-  Vec6 q_prev = spec.q_start;
+  Vec6 q_prev = q_start;
   IkOptions ik_options;
-  for (std::size_t k = 0; k < N; ++k) {
+  for (std::size_t k = 0; k < ref.size(); ++k) {
     const double t = static_cast<double>(k) * spec.dt;
     ref.t[k] = t;
     const Vec3 p = path_point(path, centre, t, noise.at(t));
@@ -355,16 +377,41 @@ Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, con
     ref.q_ik[k] = q;
     q_prev = q;
   }
+  const RobotParams& P = model.params();
+  filter_reference<kDof>(ref, spec, P.position_min, P.position_max, P.velocity_limit, where,
+                         [&](const auto& q) { return Vec3(tool_pose(model, Vec6(q)).translation()); });
+  return ref;
+}
 
-  // Joint-space filter, each joint from rest at q_ik[0]; the input is linearly interpolated between
-  // samples (smoother than a hold, and no half-sample delay) and the filter integrated exactly.
-  const DiscreteFilter filter(spec.filter, spec.dt);
-  filter.run<kDof>(ref.q_ik.data(), N, ref.q_ik[0], ref.q.data(), ref.dq.data(), ref.qdd.data());
-
-  for (std::size_t k = 0; k < N; ++k) {
-    check_limits(model.params(), ref, k, where);
-    ref.p_d[k] = tool_pose(model, ref.q[k]).translation();
+Reference make_reference(const ChainArmModel& model, const ReferenceSpec& spec, const Where& at) {
+  spec.validate(at / "reference");
+  const Where r = at / "reference";
+  const int n = model.dof();
+  if (spec.q_start.size() != n)
+    (r / "q_start").fail("must have " + std::to_string(n) + " values, one per joint of " + model.name(),
+                         format_values(spec.q_start));
+  if (spec.path.scale_with_reach)
+    (r / "path" / "scale_with_reach").fail("applies to UR parameter sets only (give a URDF arm's lengths as they are)", "true");
+  if (!spec.path.orientation_from_start)
+    (r / "path" / "orientation_from_start")
+        .fail("must be true on a URDF arm: its numerical inverse kinematics holds the start orientation", "false");
+  const std::string where = at.file() + ": " + r.path() + ": ";
+  const PathSpec& path = spec.path;
+  ChainWorkspace ws;
+  const Pose T0 = tool_pose(model.chain(), ws, spec.q_start);
+  const Vec3 centre = path.centre_from_start ? Vec3(T0.translation() + path.centre_offset) : path.centre;
+  Reference ref = sampled_reference(spec, n, T0.linear());
+  PathNoise noise(path);
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    const double t = static_cast<double>(k) * spec.dt;
+    ref.t[k] = t;
+    ref.p_path[k] = path_point(path, centre, t, noise.at(t));
   }
+  const PathIkResult ik = path_ik(model.chain(), model.robot().limits, spec.q_start, ref.p_path, spec.dt, r);
+  for (std::size_t k = 0; k < ref.size(); ++k) ref.q_ik[k] = ik.q[k];
+  const ChainLimits& L = model.robot().limits;
+  filter_reference<Eigen::Dynamic>(ref, spec, L.position_min, L.position_max, L.velocity, where,
+                                   [&](const auto& q) { return tool_position(model, ws, VecN(q)); });
   return ref;
 }
 

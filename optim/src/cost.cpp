@@ -59,7 +59,7 @@ void ScenarioSpec::validate(const Where& at) const {
   if (duration) (at / "duration").check_range(*duration, 0, kMaxDuration, true);
   if (steady_after) (at / "steady_after").check_range(*steady_after, 0, kMaxDuration);
   if (initial_error)
-    for (std::size_t i = 0; i < static_cast<std::size_t>(kDof); ++i)
+    for (std::size_t i = 0; i < static_cast<std::size_t>(initial_error->size()); ++i)
       (at / "initial_error")[i].check_range((*initial_error)[static_cast<Eigen::Index>(i)], -kPi, kPi);
   if (loop) loop->validate(at / "loop");
 }
@@ -69,6 +69,20 @@ double slowest_period(const std::vector<ScenarioSpec>& scenarios, const Catalogu
   for (const ScenarioSpec& s : scenarios)
     period = std::max(period, s.base ? s.base->reference.dt : load_experiment(s.experiment, c).reference.dt);
   return period > 0 ? period : kBoundsPeriod;
+}
+
+int scenario_joints(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c, const Where& at) {
+  int joints = 0;
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    const ScenarioSpec& s = scenarios[i];
+    const Experiment e = s.base ? *s.base : load_experiment(s.experiment, c);
+    const int n = e.plant.urdf ? e.plant.urdf->parse().chain.dof() : kDof;
+    if (joints != 0 && n != joints)
+      at[i].fail("is an arm of " + std::to_string(n) + " joints, the scenarios before it " + std::to_string(joints),
+                 "\"" + e.name + "\"");
+    joints = n;
+  }
+  return joints > 0 ? joints : kDof;
 }
 
 void read_value(const json& v, const Where& at, ScenarioList<std::vector<ScenarioSpec>> f) {
@@ -207,8 +221,11 @@ struct NumberArchive {
     f(x);
     v = static_cast<std::size_t>(x);
   }
-  void operator()(const char*, Vec6& v) {
-    for (int j = 0; j < kDof; ++j) f(v[j]);
+  void operator()(const char*, VecN& v) {  // the joint count, then the values
+    double n = static_cast<double>(v.size());
+    f(n);
+    v.resize(static_cast<Eigen::Index>(n));
+    for (int j = 0; j < v.size(); ++j) f(v[j]);
   }
   template <class T>
   void operator()(const char*, T& nested) {

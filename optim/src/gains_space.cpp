@@ -22,17 +22,17 @@ std::pair<std::string, int> split_name(const std::string& name) {
   return {name.substr(0, open), std::stoi(name.substr(open + 1, name.size() - open - 2))};
 }
 
-void set_value(Gains& g, const std::string& name, double value) {
+void set_value(Gains& g, const std::string& name, double value, int joints) {
   const auto [gain, joint] = split_name(name);
-  Vec6 v = g.vec(gain);
-  if (joint >= 0) v[joint] = value;
-  else v.setConstant(value);
+  if (joint < 0) return g.set(gain, value);
+  VecN v = g.for_joints(gain, joints);
+  v[joint] = value;
   g.set(gain, v);
 }
 
-double get_value(const Gains& g, const std::string& name) {
+double get_value(const Gains& g, const std::string& name, int joints) {
   const auto [gain, joint] = split_name(name);
-  return g.vec(gain)[joint >= 0 ? joint : 0];
+  return joint >= 0 ? g.for_joints(gain, joints)[joint] : g.vec(gain)[0];
 }
 
 const GainSpec& spec_of(const LawDescriptor& law, const std::string& name) {
@@ -57,24 +57,24 @@ std::vector<Parameter> default_parameters(const LawDescriptor& law, double perio
   return out;
 }
 
-GainsSpace::GainsSpace(ParameterSpace space, Gains base, std::vector<std::string> per_joint)
-    : space_(std::move(space)), base_(std::move(base)), per_joint_(std::move(per_joint)) {
+GainsSpace::GainsSpace(ParameterSpace space, Gains base, std::vector<std::string> per_joint, int joints)
+    : space_(std::move(space)), base_(std::move(base)), per_joint_(std::move(per_joint)), joints_(joints) {
+  base_.check_joints(joints_, Where("GainsSpace", "start"));
   // Programmer errors only: gains_space_from_json checks a file's space first, naming its fields.
   for (const Parameter& p : space_.parameters()) {
     const auto [gain, joint] = split_name(p.name);
     const GainSpec& s = spec_of(law(), p.name);
-    if ((!s.per_joint && joint >= 0) || joint >= kDof)
+    if ((!s.per_joint && joint >= 0) || joint >= joints_)
       throw std::invalid_argument("GainsSpace: bad joint index in \"" + p.name + "\"");
     for (double v : {p.lower, p.upper}) {
       Gains g = base_;
-      set_value(g, p.name, v);
+      set_value(g, p.name, v, joints_);
       g.validate("GainsSpace bound of " + p.name);
     }
-    const double start = get_value(base_, p.name);
+    const double start = get_value(base_, p.name, joints_);
     if (!(start >= p.lower && start <= p.upper))
       throw std::invalid_argument("GainsSpace: start value of " + p.name + " lies outside its bounds");
-    const Vec6& v = base_.vec(gain);
-    if (s.per_joint && joint < 0 && !(v.array() == v[0]).all())
+    if (s.per_joint && joint < 0 && base_.vec(gain).size() > 1)
       throw std::invalid_argument("GainsSpace: start gains of " + p.name + " differ between joints");
   }
 }
@@ -85,14 +85,14 @@ const GainSpec& GainsSpace::spec(int i) const {
 
 Gains GainsSpace::apply(const Eigen::VectorXd& x) const {
   Gains g = base_;
-  for (int i = 0; i < size(); ++i) set_value(g, space_.parameters()[static_cast<std::size_t>(i)].name, x[i]);
+  for (int i = 0; i < size(); ++i) set_value(g, space_.parameters()[static_cast<std::size_t>(i)].name, x[i], joints_);
   g.validate("tuned gains");
   return g;
 }
 
 Eigen::VectorXd GainsSpace::extract(const Gains& gains) const {
   Eigen::VectorXd x(size());
-  for (int i = 0; i < size(); ++i) x[i] = get_value(gains, space_.parameters()[static_cast<std::size_t>(i)].name);
+  for (int i = 0; i < size(); ++i) x[i] = get_value(gains, space_.parameters()[static_cast<std::size_t>(i)].name, joints_);
   return x;
 }
 
@@ -100,10 +100,10 @@ GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::
   return gains_space_from_json(json{{"per_joint", per_joint}}, paper_gains(law), Where("default space", "space"));
 }
 
-GainsSpace gains_space_from_json(const json& node, const Gains& base, const Where& at, double period) {
+GainsSpace gains_space_from_json(const json& node, const Gains& base, const Where& at, double period, int joints) {
   SpaceSpec spec;
   read_fields(node, at, spec);
-  return resolve_space(spec, base, at, period);
+  return resolve_space(spec, base, at, period, joints);
 }
 
 namespace {
@@ -145,7 +145,7 @@ std::vector<Parameter> bounds_of(const SpaceSpec& spec, const LawDescriptor& law
 /// names (a bound on a gain it does not tune is as wrong as on one it does), the start of every
 /// tuned gain.
 void check_bounds(const SpaceSpec& spec, const std::vector<Parameter>& bounds, const std::vector<std::string>& tune,
-                  const Gains& base, const Where& at) {
+                  const Gains& base, const Where& at, int joints) {
   const std::vector<std::string>& per_joint = spec.per_joint;
   for (const Parameter& p : bounds) {
     const bool tuned = std::find(tune.begin(), tune.end(), p.name) != tune.end();
@@ -164,10 +164,10 @@ void check_bounds(const SpaceSpec& spec, const std::vector<Parameter>& bounds, c
     }
     if (!tuned) continue;
     const GainSpec& s = known_gain(base.law(), p.name, f);
-    const Vec6& start = base.vec(p.name);
+    const VecN start = s.per_joint ? base.for_joints(p.name, joints) : base.vec(p.name);
     const bool expand = std::find(per_joint.begin(), per_joint.end(), p.name) != per_joint.end();
     const Where start_at(at.file(), "start");
-    for (int i = 0; i < (s.per_joint ? kDof : 1); ++i) {
+    for (int i = 0; i < start.size(); ++i) {
       const std::string name = s.per_joint ? p.name + "[" + std::to_string(i) + "]" : p.name;
       if (!(start[i] >= p.lower && start[i] <= p.upper))
         start_at.fail("the start value of " + name + " lies outside " + f.path() + " [" + format_value(p.lower) + ", " +
@@ -181,9 +181,10 @@ void check_bounds(const SpaceSpec& spec, const std::vector<Parameter>& bounds, c
   }
 }
 
-/// The tuned parameters in the law's order, a gain tuned per joint as six ("K1[0]" ... "K1[5]").
+/// The tuned parameters in the law's order, a gain tuned per joint as one per joint ("K1[0]" ...
+/// "K1[5]" on six joints).
 std::vector<Parameter> tuned_parameters(const std::vector<Parameter>& bounds, const std::vector<std::string>& tune,
-                                        const std::vector<std::string>& per_joint) {
+                                        const std::vector<std::string>& per_joint, int joints) {
   std::vector<Parameter> params;
   for (const Parameter& p : bounds) {
     if (std::find(tune.begin(), tune.end(), p.name) == tune.end()) continue;
@@ -191,7 +192,7 @@ std::vector<Parameter> tuned_parameters(const std::vector<Parameter>& bounds, co
       params.push_back(p);
       continue;
     }
-    for (int i = 0; i < kDof; ++i) {
+    for (int i = 0; i < joints; ++i) {
       Parameter q = p;
       q.name = p.name + "[" + std::to_string(i) + "]";
       params.push_back(q);
@@ -202,8 +203,9 @@ std::vector<Parameter> tuned_parameters(const std::vector<Parameter>& bounds, co
 
 }  // namespace
 
-GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period) {
+GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period, int joints) {
   const LawDescriptor& law = base.law();
+  base.check_joints(joints, Where(at.file(), "start"));
   check_gain_names(law, spec.per_joint, at / "per_joint");
   for (std::size_t i = 0; i < spec.per_joint.size(); ++i)
     if (!known_gain(law, spec.per_joint[i], at).per_joint)
@@ -217,10 +219,10 @@ GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& 
       if (g.tuned) tune.push_back(g.key);
   }
   const std::vector<Parameter> bounds = bounds_of(spec, law, at, period);
-  check_bounds(spec, bounds, tune, base, at);
-  const std::vector<Parameter> params = tuned_parameters(bounds, tune, spec.per_joint);
+  check_bounds(spec, bounds, tune, base, at, joints);
+  const std::vector<Parameter> params = tuned_parameters(bounds, tune, spec.per_joint, joints);
   if (params.empty()) (at / "tune").fail("selects no gain to tune", "[]");
-  return GainsSpace(ParameterSpace(params, at), base, spec.per_joint);
+  return GainsSpace(ParameterSpace(params, at), base, spec.per_joint, joints);
 }
 
 SpaceSpec space_spec(const GainsSpace& s) {

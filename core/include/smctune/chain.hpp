@@ -24,12 +24,6 @@
 
 namespace smctune {
 
-inline constexpr int kMaxJoints = 12;  ///< the most joints a Chain may have
-
-/// Joint vectors of a Chain: size = the chain's joints, capacity kMaxJoints (no heap).
-using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxJoints, 1>;
-/// Joint-space matrices (the mass matrix): n x n, capacity kMaxJoints x kMaxJoints.
-using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxJoints, kMaxJoints>;
 /// Geometric Jacobian of a Chain's tool, 6 x n: rows linear (0-2) then angular (3-5), base frame.
 using JacobianN = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxJoints>;
 
@@ -210,6 +204,10 @@ void mass_matrix_and_nonlinear_effects(const ChainModel& model, ChainWorkspace& 
 VecN forward_dynamics(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq,
                       const VecN& tau);
 
+/// The same from M(q) and C(q,dq) dq + G(q) already computed at the state (by
+/// mass_matrix_and_nonlinear_effects): the same bits as forward_dynamics there.
+VecN forward_dynamics_from_terms(const ChainModel& model, ChainWorkspace& ws, const MatN& M, const VecN& nle,
+                      const VecN& tau);
 /// Kinetic energy of the links' motion plus the armature's, 1/2 dq' M(q) dq [J], from the link
 /// velocities (no mass matrix).
 double kinetic_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq);

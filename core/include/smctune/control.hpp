@@ -7,40 +7,54 @@
 // torque limits (eq. 32). Errors are e = q_d - q, de = dq_d - dq.
 #include <memory>
 
-#include "smctune/dynamics.hpp"
+#include "smctune/arm.hpp"
 #include "smctune/law.hpp"
 
 namespace smctune {
 
 /// What the controller sees at a sample.
-struct ControlInput {
+template <class Arm>
+struct BasicControlInput {
+  using Vec = typename Arm::Vec;
   double t = 0;
-  Vec6 q, dq;              ///< measured state
-  Vec6 q_d, dq_d, qdd_d;   ///< reference
-  Vec6 tau_d_known = Vec6::Zero();  ///< disturbance subtracted in the law (paper's reading) or 0
+  Vec q, dq;              ///< measured state
+  Vec q_d, dq_d, qdd_d;   ///< reference
+  Vec tau_d_known;        ///< disturbance subtracted in the law (paper's reading) or 0
+  /// Every vector of `joints` entries (a UR set: 6), tau_d_known zero.
+  explicit BasicControlInput(int joints = Arm::kJoints > 0 ? Arm::kJoints : 0)
+      : q(joints), dq(joints), q_d(joints), dq_d(joints), qdd_d(joints), tau_d_known(Vec::Zero(joints)) {}
 };
 
-struct ControlOutput {
-  Vec6 tau;      ///< saturated torque (eq. 32)
-  Vec6 tau_cmd;  ///< before saturation
-  Vec6 s;        ///< sliding variable (zero for CTC)
+template <class Arm>
+struct BasicControlOutput {
+  using Vec = typename Arm::Vec;
+  Vec tau;      ///< saturated torque (eq. 32)
+  Vec tau_cmd;  ///< before saturation
+  Vec s;        ///< sliding variable (zero for CTC)
   /// The controller model's M(q) and C(q,dq) dq + G(q) at the sample's (q, dq), as the law used
   /// them (every law here is model-based; `model_terms` says they are set). simulate() hands them
   /// to the plant when the plant is the same model, whose first right-hand side is at that state.
-  Mat6 M;
-  Vec6 nle;
+  typename Arm::Mat M;
+  Vec nle;
   bool model_terms = false;
+  explicit BasicControlOutput(int joints = Arm::kJoints > 0 ? Arm::kJoints : 0)
+      : tau(joints), tau_cmd(joints), s(joints), M(joints, joints), nle(joints) {}
 };
 
+using ControlInput = BasicControlInput<UrArm>;
+using ControlOutput = BasicControlOutput<UrArm>;
+
 /// A control law bound to the controller's own model of the arm (which may differ from the plant).
-/// One virtual call per control period; the joint loops inside are plain fixed-size code.
-class Controller {
+/// One virtual call per control period; the joint loops inside are plain code, of a fixed size on
+/// a UR set.
+template <class Arm>
+class BasicController {
  public:
-  virtual ~Controller() = default;
+  virtual ~BasicController() = default;
   /// Clears internal state (integrals) before a run.
   virtual void reset() {}
   /// Computes the torque for one sample; `dt` is the control period (used by integral terms).
-  virtual void compute(const ControlInput& in, double dt, ControlOutput& out) = 0;
+  virtual void compute(const BasicControlInput<Arm>& in, double dt, BasicControlOutput<Arm>& out) = 0;
 };
 
 /// Pieces of the laws, exposed for tests: sig(x)^r = |x|^r sign(x), and SMC-IERL's saturation

@@ -12,6 +12,7 @@
 #include "smctune/metrics.hpp"
 #include "smctune/plant.hpp"
 #include "smctune/trajectory.hpp"
+#include "smctune/urdf.hpp"
 
 namespace smctune {
 
@@ -19,13 +20,31 @@ class Where;
 
 /// A model of the arm derived from a shipped or file parameter set (the plant may differ from the
 /// controller's model: another set, a payload, armature, scaled masses).
-/// A parameter set as a field: a shipped name or file (resolved when read), or a set written inline.
-template <class N, class S>
+/// A URDF arm as a ModelSpec holds it once resolved: the document itself, so that a recorded
+/// experiment needs no data files; parsed (parse_urdf, default options) where a model is built.
+struct UrdfSet {
+  std::string name;  ///< the shipped name or the file given
+  std::string urdf;  ///< the URDF text
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("name", s.name);
+    a.required("urdf", s.urdf);
+  }
+  UrdfRobot parse() const;  ///< parse_urdf of the text, `name` as the file of messages
+  bool operator==(const UrdfSet& o) const { return name == o.name && urdf == o.urdf; }
+};
+
+/// A parameter set as a field: a shipped name or file (resolved when read: a DH set, or a URDF arm
+/// for a name of data/robots/*.urdf or a path ending in .urdf), or a set written inline (a DH set's
+/// object, or {"name", "urdf": text}).
+template <class N, class S, class U>
 struct RobotSetField {
   N& params;
   S& set;
+  U& urdf;
 };
-/// An override of a per-joint vector: one number (every joint) or 6.
+/// An override of a per-joint vector: one number (every joint) or one per joint.
 template <class O>
 struct JointOverride {
   O& value;
@@ -36,9 +55,10 @@ struct ModelSpec {
   /// The parameter set itself, once resolved: files are read where a file is parsed (the CLI's
   /// edge), and a recorded ModelSpec holds the set inline, so results need no data files.
   std::optional<RobotParams> set;
+  std::optional<UrdfSet> urdf;      ///< instead of `set`: a URDF arm, once resolved
   double mass_scale = 1.0;          ///< multiplies every link mass and inertia, in (0, 1e3]
-  std::optional<Payload> payload;   ///< replaces the set's payload
-  std::optional<Vec6> armature;     ///< replaces the set's armature
+  std::optional<Payload> payload;   ///< replaces the set's payload (DH sets only)
+  std::optional<VecN> armature;     ///< replaces the set's armature (one value or one per joint)
   std::optional<JointFriction> friction;  ///< replaces the set's joint friction
   /// The plant's engine (the experiment's "plant" only; a controller's model has none): ours, or
   /// MuJoCo with `mujoco` (integrator, timestep) (docs/SIMULATION.md "Plant engines").
@@ -48,8 +68,9 @@ struct ModelSpec {
   static constexpr bool kHasFields = true;
   template <class Self, class Archive>
   static void fields(Self& s, Archive& a) {
-    using Set = RobotSetField<std::remove_reference_t<decltype((s.params))>, std::remove_reference_t<decltype((s.set))>>;
-    a("params", Set{s.params, s.set});
+    using Set = RobotSetField<std::remove_reference_t<decltype((s.params))>, std::remove_reference_t<decltype((s.set))>,
+                              std::remove_reference_t<decltype((s.urdf))>>;
+    a("params", Set{s.params, s.set, s.urdf});
     a("mass_scale", s.mass_scale);
     a("payload", s.payload);
     if (Archive::kReading || s.armature) a("armature", JointOverride<std::remove_reference_t<decltype((s.armature))>>{s.armature});
@@ -62,12 +83,19 @@ struct ModelSpec {
   }
   /// mass_scale, the friction and the MuJoCo timestep in range (the set is validated when read).
   void validate(const Where& at) const;
-  RobotParams resolve(const Where& at) const;  ///< the set with the overrides, validated; `at`: this spec
+  /// The DH set with the overrides, validated; `at`: this spec. A URDF arm is an InputError.
+  RobotParams resolve(const Where& at) const;
+  /// The URDF arm with the overrides (mass_scale on every inertial, armature, friction from a
+  /// friction override equal on every joint), validated; an InputError for a DH set, a payload,
+  /// or an override of another joint count.
+  UrdfRobot resolve_urdf(const Where& at) const;
+  bool is_urdf() const { return urdf.has_value(); }
 };
-void read_value(const nlohmann::json& v, const Where& at, RobotSetField<std::string, std::optional<RobotParams>> f);
-nlohmann::json write_value(RobotSetField<const std::string, const std::optional<RobotParams>> f);
-void read_value(const nlohmann::json& v, const Where& at, JointOverride<std::optional<Vec6>> f);
-nlohmann::json write_value(JointOverride<const std::optional<Vec6>> f);
+void read_value(const nlohmann::json& v, const Where& at,
+                RobotSetField<std::string, std::optional<RobotParams>, std::optional<UrdfSet>> f);
+nlohmann::json write_value(RobotSetField<const std::string, const std::optional<RobotParams>, const std::optional<UrdfSet>> f);
+void read_value(const nlohmann::json& v, const Where& at, JointOverride<std::optional<VecN>> f);
+nlohmann::json write_value(JointOverride<const std::optional<VecN>> f);
 /// {"params": name, file or an inline parameter set (resolved here), "mass_scale", "payload": {"mass", "com"}, "armature": number or [6], "friction":
 /// {"viscous", "coulomb", "coulomb_velocity"}, "engine": "smctune" | "mujoco", "integrator": "rk4" |
 /// "euler" | "implicit", "timestep": s}, each optional (defaults from `base`; "integrator" and
@@ -130,6 +158,14 @@ struct SimOptions {
   void validate(const Where& at) const;  ///< the "simulation" fields (the metrics have their own)
 };
 
+/// The paper's initial error, 0.05 rad on every joint with alternating signs (+, -, +, ...), on an
+/// arm of `joints` joints (docs/SIMULATION.md).
+inline VecN default_initial_error(int joints) {
+  VecN e(joints);
+  for (int i = 0; i < joints; ++i) e[i] = i % 2 == 0 ? 0.05 : -0.05;
+  return e;
+}
+
 /// Everything about a run except the gains.
 struct Experiment {
   std::string name;
@@ -138,8 +174,10 @@ struct Experiment {
   ModelSpec plant;
   ModelSpec controller_model;
   DisturbanceSpec disturbance;
-  /// e(0) = q_d(0) - q(0): the plant starts at q_d(0) - initial_error, at rest [rad], each in [-pi, pi].
-  Vec6 initial_error = (Vec6() << 0.05, -0.05, 0.05, -0.05, 0.05, -0.05).finished();
+  /// e(0) = q_d(0) - q(0): the plant starts at q_d(0) - initial_error, at rest [rad], each in
+  /// [-pi, pi]; one value (every joint) or one per joint. Default: default_initial_error of the
+  /// arm's joints (an experiment file on a URDF arm that leaves it out gets the arm's).
+  VecN initial_error = default_initial_error(kDof);
   SimOptions sim;
   /// What sits between the controller and the plant (loop.hpp); unset: the ideal loop.
   std::optional<LoopProfile> loop;

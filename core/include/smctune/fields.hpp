@@ -115,6 +115,8 @@ void read_value(const nlohmann::json& v, const Where& at, bool& out);
 void read_value(const nlohmann::json& v, const Where& at, std::string& out);
 void read_value(const nlohmann::json& v, const Where& at, Mat3& out);
 void read_value(const nlohmann::json& v, const Where& at, PerJoint<Vec6> out);
+/// One number (kept as one value: every joint) or an array of 1 to kMaxJoints numbers.
+void read_value(const nlohmann::json& v, const Where& at, PerJoint<VecN> out);
 /// An integer, within the range of the target type.
 long long read_integer(const nlohmann::json& v, const Where& at, long long lo, long long hi);
 /// Any integer in 0 .. 2^64 - 1 (seeds, counts).
@@ -142,6 +144,10 @@ void read_value(const nlohmann::json& v, const Where& at, T& out) {
     out = enum_from_string<T>(v.get<std::string>(), at);
   } else if constexpr (T::RowsAtCompileTime == Eigen::Dynamic) {  // a vector of any length
     if (!v.is_array()) at.fail("must be an array of numbers", format_json(v));
+    if constexpr (T::MaxRowsAtCompileTime != Eigen::Dynamic)  // a fixed capacity (VecN)
+      if (v.size() > static_cast<std::size_t>(T::MaxRowsAtCompileTime))
+        at.fail("must be an array of at most " + std::to_string(T::MaxRowsAtCompileTime) + " numbers",
+                "an array of " + std::to_string(v.size()));
     out.resize(static_cast<Eigen::Index>(v.size()));
     for (Eigen::Index i = 0; i < out.size(); ++i) read_value(v[static_cast<std::size_t>(i)], at[static_cast<std::size_t>(i)], out[i]);
   } else {  // a fixed-size Eigen vector
@@ -163,6 +169,8 @@ nlohmann::json write_value(const T& v) {
 }
 template <class V>
 nlohmann::json write_value(PerJoint<V> v) {
+  if constexpr (std::remove_const_t<V>::RowsAtCompileTime == Eigen::Dynamic)
+    if (v.value.size() == 1) return v.value[0];  // every joint
   return vec_json(v.value);
 }
 /// A JSON value kept as it is (records whose type is still JSON).

@@ -15,9 +15,15 @@
 
 namespace smctune {
 
-class Controller;
+template <class Arm>
+class BasicController;
+struct UrArm;
+struct ChainArm;
 class RobotModel;
+class ChainArmModel;
 class Gains;
+using Controller = BasicController<UrArm>;        ///< a law on a UR parameter set (control.hpp)
+using ChainController = BasicController<ChainArm>;  ///< a law on a URDF arm (control.hpp)
 
 /// The values a gain accepts (checked by Gains::validate and named in its messages).
 enum class GainDomain {
@@ -93,8 +99,10 @@ struct LawDescriptor {
   std::vector<GainSpec> gains;
   /// Constraints between gains, after each gain's own domain (may be null). Throws InputError.
   void (*check)(const Gains& gains, const Where& at);
-  /// The controller, bound to the controller's own model (which must outlive it).
+  /// The controller, bound to the controller's own model (which must outlive it): on a UR set, and
+  /// on a URDF arm (the same law, instantiated for n joints).
   std::unique_ptr<Controller> (*make)(const RobotModel& model, const Gains& gains);
+  std::unique_ptr<ChainController> (*make_chain)(const ChainArmModel& model, const Gains& gains);
   int index(const std::string& key) const;  ///< -1 if the law has no such gain
 };
 
@@ -103,8 +111,10 @@ const std::vector<const LawDescriptor*>& laws();
 /// The law called `name`; an InputError "<source>: <field>: unknown controller (valid: ...)" else.
 const LawDescriptor& find_law(const std::string& name, const Where& at);
 
-/// The gain values of one law. Per-joint gains are 6-vectors; a one-number gain holds its value
-/// in every entry of its vector.
+/// The gain values of one law, independent of the arm. A gain's values are one number (a
+/// one-number gain, or a per-joint gain equal on every joint) or, for a per-joint gain, one per
+/// joint of an arm (2 to kMaxJoints values). Values equal on every joint are always stored as one
+/// number, so two Gains that act alike compare equal.
 class Gains {
  public:
   Gains();  ///< SMC-IERL's defaults (the paper's)
@@ -112,26 +122,38 @@ class Gains {
   const LawDescriptor& law() const { return *law_; }
   const char* name() const;  ///< the law's name
 
-  /// By key; a key the law does not have is a programming error (std::invalid_argument).
-  const Vec6& vec(const std::string& key) const;
-  double scalar(const std::string& key) const;
-  void set(const std::string& key, const Vec6& v);
+  /// By key: the stored values (one, or one per joint); a key the law does not have is a
+  /// programming error (std::invalid_argument).
+  const VecN& vec(const std::string& key) const;
+  double scalar(const std::string& key) const;  ///< the first value
+  /// A gain's values on an arm of `joints` joints: the one value repeated, or the per-joint ones
+  /// (std::invalid_argument if they are another count: check_joints says so first, as an InputError).
+  VecN for_joints(const std::string& key, int joints) const;
+  void set(const std::string& key, const VecN& v);  ///< one value, or one per joint of an arm
   void set(const std::string& key, double v);
-  const Vec6& at(int i) const { return values_[static_cast<std::size_t>(i)]; }
-  Vec6& at(int i) { return values_[static_cast<std::size_t>(i)]; }
+  /// The joints the per-joint values are given for: 1 if every gain is one number.
+  int joints() const;
+  /// Every gain fits an arm of `joints` joints (one value or `joints`): InputError naming
+  /// "<at>.gains.<key>" and its count otherwise.
+  void check_joints(int joints, const Where& at) const;
 
   /// Each gain in its domain, finite, and the law's own cross-checks; InputError naming
   /// "<at>.gains.<key>[<joint>]" and the value.
   void validate(const Where& at) const;
-  bool operator==(const Gains& o) const { return law_ == o.law_ && values_ == o.values_; }
+  bool operator==(const Gains& o) const;
+
+  /// The stored values of the i-th gain of law().gains (reading and writing files).
+  const VecN& at(int i) const { return values_[static_cast<std::size_t>(i)]; }
+  VecN& at(int i) { return values_[static_cast<std::size_t>(i)]; }
+  void normalise();  ///< values equal on every joint as one number (after writing through at())
 
  private:
   int slot(const std::string& key) const;
   const LawDescriptor* law_;
-  std::vector<Vec6> values_;
+  std::vector<VecN> values_;
 };
 
-/// {"controller": "<law>", "gains": {...}, "note"?}; per-joint gains may be one number or 6,
+/// {"controller": "<law>", "gains": {...}, "note"?}; per-joint gains may be one number or one per joint,
 /// missing gains take the law's defaults; unknown keys are errors. A field of that shape (fields.hpp)
 /// reads and writes through these (types only); gains_from_json also validates.
 void read_value(const nlohmann::json& v, const Where& at, Gains& out);
@@ -145,8 +167,10 @@ nlohmann::json to_json(const Gains& gains);
 Gains paper_gains(const LawDescriptor& law);
 Gains paper_gains(const std::string& name);  ///< by name (a programming error if unknown)
 
-/// The controller of `gains`' law on `model` (which must outlive it).
+/// The controller of `gains`' law on `model` (which must outlive it); the gains must fit the arm
+/// (Gains::check_joints).
 std::unique_ptr<Controller> make_controller(const RobotModel& model, const Gains& gains);
+std::unique_ptr<ChainController> make_controller(const ChainArmModel& model, const Gains& gains);
 
 /// The descriptors of the laws (defined in core/src/laws/*.cpp; reach them through laws()).
 const LawDescriptor& ctc_law();

@@ -5,6 +5,7 @@
 // on the command and a first-order actuator lag. Every element is off by default: the ideal loop
 // (exact state every period, torque at once) is today's loop, bit for bit. simulate() runs the
 // stages; the value types here hold the settings and the per-run state of each one.
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <random>
@@ -47,11 +48,11 @@ struct LoopProfile {
   /// Encoder: q_m = step round(q / step) per joint; step 2 pi / 2^bits from encoder_bits, or
   /// encoder_step [rad] (give one of the two; 0 = exact).
   int encoder_bits = 0;
-  Vec6 encoder_step = Vec6::Zero();
-  Vec6 position_noise = Vec6::Zero();  ///< standard deviation of Gaussian noise on q_m [rad]
+  VecN encoder_step = VecN::Zero(1);
+  VecN position_noise = VecN::Zero(1);  ///< standard deviation of Gaussian noise on q_m [rad]
   VelocitySource velocity = VelocitySource::measured;
-  Vec6 velocity_noise = Vec6::Zero();  ///< measured velocity: standard deviation [rad/s]
-  Vec6 velocity_step = Vec6::Zero();   ///< measured velocity: quantisation step [rad/s] (0 = exact)
+  VecN velocity_noise = VecN::Zero(1);  ///< measured velocity: standard deviation [rad/s]
+  VecN velocity_step = VecN::Zero(1);   ///< measured velocity: quantisation step [rad/s] (0 = exact)
   /// difference: first-order low-pass of the difference quotient, cutoff [Hz] (0 = none),
   /// y_k = y_{k-1} + a (x_k - y_{k-1}), a = 1 - exp(-2 pi f_c h).
   double velocity_cutoff_hz = 0;
@@ -81,8 +82,12 @@ struct LoopProfile {
   }
   /// Each field's range (one line naming the field and the value).
   void validate(const Where& at) const;
-  /// The quantisation step per joint [rad] (from the bits or the step; zero: exact).
-  Vec6 position_step() const;
+  /// The quantisation step per joint [rad] (from the bits or the step; zero: exact): one value
+  /// (every joint) or one per joint, as the per-joint fields.
+  VecN position_step() const;
+  /// Every per-joint field (one value, or one per joint) fits an arm of `joints` joints: an
+  /// InputError naming the field below `at` otherwise.
+  void check_joints(int joints, const Where& at) const;
   bool exact_sensor() const;  ///< the controller reads the true state
   bool ideal() const;         ///< every element off: today's loop
 };
@@ -99,50 +104,61 @@ void check_loop_period(const LoopProfile& loop, double period, const Where& at);
 
 // ---- stages, one run each (allocated at the start of a run, nothing per period) ----------------
 
-/// Sensor: the measured positions and velocities the controller sees at a sample.
-class Sensor {
+/// Sensor: the measured positions and velocities the controller sees at a sample. A template on
+/// the joint vector (Vec6 on a UR set, VecN on a URDF arm; loop.cpp has both).
+template <class Vec>
+class BasicSensor {
  public:
-  Sensor(const LoopProfile& loop, double period);
+  /// `joints`: the arm's (the profile fits it: LoopProfile::check_joints).
+  BasicSensor(const LoopProfile& loop, double period, int joints);
   /// The reading of the true state (q, dq) at the next sample. The difference estimator has no
   /// previous sample at the first one: it then reads the true velocity (the run's initial state).
-  void read(const Vec6& q, const Vec6& dq, Vec6& q_m, Vec6& dq_m);
+  void read(const Vec& q, const Vec& dq, Vec& q_m, Vec& dq_m);
 
  private:
   const LoopProfile& loop_;
-  Vec6 step_;
+  Vec step_, position_noise_, velocity_noise_, velocity_step_;  ///< the profile's, per joint
   double h_, a_;
   std::mt19937_64 rng_;
   StandardNormal normal_;
   bool first_ = true;
-  Vec6 q_prev_ = Vec6::Zero(), v_filtered_ = Vec6::Zero();
+  Vec q_prev_, v_filtered_;
 };
+using Sensor = BasicSensor<Vec6>;
 
 /// Encoder quantisation: step round(x / step) per joint, x where the step is zero.
-Vec6 quantise(const Vec6& x, const Vec6& step);
+template <class Vec>
+Vec quantise(const Vec& x, const Vec& step) {
+  Vec out(x.size());
+  for (int i = 0; i < x.size(); ++i) out[i] = step[i] > 0 ? step[i] * std::round(x[i] / step[i]) : x[i];
+  return out;
+}
 
 /// Command shaping and transport: the rate limit, then a queue of the last commands from which
 /// the latency picks the torque held on each part of a period.
-class Transport {
+template <class Vec>
+class BasicTransport {
  public:
   /// `hold`: the torque before the first command takes effect (and the rate limiter's previous).
-  Transport(const LoopProfile& loop, double period, const Vec6& hold);
+  BasicTransport(const LoopProfile& loop, double period, const Vec& hold);
   /// Pushes the (saturated) command of sample k, rate-limited.
-  void push(const Vec6& command);
+  void push(const Vec& command);
   /// The fraction of the period [s] during which the older command still acts (0: one segment).
   double split() const { return split_; }
   /// Torque held on [t_k, t_k + split) (older) and on [t_k + split, t_{k+1}) (newer), after push(k).
-  const Vec6& older() const { return at(whole_ + 1); }
-  const Vec6& newer() const { return at(whole_); }
+  const Vec& older() const { return at(whole_ + 1); }
+  const Vec& newer() const { return at(whole_); }
 
  private:
-  const Vec6& at(int age) const;  ///< the command pushed `age` samples ago (the hold before any)
+  const Vec& at(int age) const;  ///< the command pushed `age` samples ago (the hold before any)
   std::optional<double> rate_;
   double h_;
   int whole_ = 0;      ///< latency in whole periods
   double split_ = 0;   ///< latency's remainder [s]
-  Vec6 hold_;
-  std::vector<Vec6> queue_;
+  Vec hold_;
+  std::vector<Vec> queue_;
   long pushed_ = 0;
 };
+using Transport = BasicTransport<Vec6>;
 
 }  // namespace smctune

@@ -38,14 +38,14 @@ struct MetricOptions {
 /// The chattering measures of one torque signal (docs/METRICS.md): the command's are a result's
 /// "chattering" object, the applied torque's (a non-ideal loop only) its "applied_chattering".
 struct Chattering {
-  Vec6 torque_variation = Vec6::Zero();  ///< total variation of tau per second [N m / s]
+  VecN torque_variation = VecN::Zero(kDof);  ///< total variation of tau per second [N m / s]
   double torque_variation_total = 0;     ///< sum over joints
-  Vec6 hf_power_share = Vec6::Zero();    ///< share of (mean-removed) torque power above the cutoff
+  VecN hf_power_share = VecN::Zero(kDof);    ///< share of (mean-removed) torque power above the cutoff
   double hf_power_share_total = 0;       ///< same, powers summed over joints
   /// Averaged power of the chattering: the mean square over the steady window (t >= steady_after)
   /// of the torque's part above the cutoff [N^2 m^2] (docs/METRICS.md, after Perez-Ventura and
   /// Fridman's AP criterion)
-  Vec6 averaged_power = Vec6::Zero();
+  VecN averaged_power = VecN::Zero(kDof);
   double averaged_power_total = 0;       ///< sum over joints
 
   static constexpr bool kHasFields = true;
@@ -61,7 +61,7 @@ struct Chattering {
 };
 /// The chattering measures of `tau` sampled every `dt` [s] (at least one sample); the averaged
 /// power over the samples from `steady_from` on (all of them when that is 0 or past the end).
-Chattering chattering_of(const std::vector<Vec6>& tau, double dt, double cutoff_hz, std::size_t steady_from = 0);
+Chattering chattering_of(const JointSeries& tau, double dt, double cutoff_hz, std::size_t steady_from = 0);
 
 struct Metrics {
   MetricOptions options;  ///< the options these metrics were computed with (bands, cutoff)
@@ -72,23 +72,23 @@ struct Metrics {
   /// RMS and max over samples at t >= options.steady_after (the whole run if it ended before)
   double tool_steady_rms = 0, tool_steady_max = 0;
   // joint errors e = q_d - q [rad]
-  Vec6 joint_rms = Vec6::Zero(), joint_max = Vec6::Zero();
+  VecN joint_rms = VecN::Zero(kDof), joint_max = VecN::Zero(kDof);  ///< one per joint
   /// Earliest time after which the error stays inside the band until the end [s]; equals
   /// `duration` (and converged = false) when it never settles.
   double tool_convergence_time = 0;
   bool tool_converged = false;
-  Vec6 joint_convergence_time = Vec6::Zero();
+  VecN joint_convergence_time = VecN::Zero(kDof);
   Chattering chattering;  ///< of the command (Trace::tau)
   /// The same measures on the torque that acts on the joints (Trace::tau_applied), when the loop
   /// is not ideal.
   std::optional<Chattering> applied;
   // effort and saturation
-  Vec6 effort = Vec6::Zero();            ///< integral of tau_i^2 dt [N^2 m^2 s]
+  VecN effort = VecN::Zero(kDof);            ///< integral of tau_i^2 dt [N^2 m^2 s]
   double effort_total = 0;
-  Vec6 saturation_time = Vec6::Zero();   ///< time with |tau_cmd_i| above its limit [s]
+  VecN saturation_time = VecN::Zero(kDof);   ///< time with |tau_cmd_i| above its limit [s]
   double saturation_time_any = 0;        ///< time with any joint saturated [s]
   // sliding variable
-  Vec6 sliding_rms = Vec6::Zero();
+  VecN sliding_rms = VecN::Zero(kDof);
   double sliding_rms_total = 0;          ///< sqrt(mean over time of ||s||^2)
 
   /// The layout of a result's "metrics" object (docs/METRICS.md).
@@ -143,11 +143,11 @@ constexpr const auto& enum_names(ChatteringMeasure) { return kChatteringMeasures
 double chattering_value(const Metrics& metrics, ChatteringMeasure measure);
 
 /// Computes every metric; all results are finite for any finite trace (an empty trace gives zeros).
-/// `torque_limit` [N m], >= 0 (+inf: no limit). A trace whose vectors differ in length from `t`, a
+/// `torque_limit` [N m], >= 0 (+inf: no limit), one per joint of the trace. A trace whose vectors differ in length from `t`, a
 /// non-finite sample, dt <= 0 or a negative limit throw std::invalid_argument (a caller's bug); bad
 /// options throw InputError. Allocates only the FFT buffers, once per spectrum (two: the run, and
 /// the steady window of the averaged power).
-Metrics compute_metrics(const Trace& trace, const Vec6& torque_limit, const MetricOptions& options);
+Metrics compute_metrics(const Trace& trace, const VecN& torque_limit, const MetricOptions& options);
 
 /// Length of the FFT used for hf_power_share of an N-sample trace: the smallest M >= N of the form
 /// 4 * 2^a 3^b 5^c (M = N for the usual N = 10000); the mean-removed torque is zero-padded to M.

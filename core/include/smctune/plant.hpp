@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "smctune/dynamics.hpp"
+#include "smctune/arm.hpp"
 #include "smctune/names.hpp"
 
 namespace smctune {
@@ -62,23 +62,26 @@ struct MujocoOptions {
 };
 
 /// A plant: advances the state over one control period under a held joint torque. simulate() talks
-/// to this interface; PlantIntegrator (ours) and MujocoPlant are its two implementations.
-class Plant {
+/// to this interface; BasicPlantIntegrator (ours) and MujocoPlant are its implementations. A
+/// template on the arm (arm.hpp): Plant on a UR set, ChainPlant on a URDF arm.
+template <class Arm>
+class BasicPlant {
  public:
-  virtual ~Plant() = default;
+  using Vec = typename Arm::Vec;
+  using Mat = typename Arm::Mat;
+  virtual ~BasicPlant() = default;
   /// Advances (q, dq) from t0 to t1 under the total joint torque `tau` (control + disturbance),
   /// held constant. Returns false on a failure or a non-finite state; `error()` says why.
-  virtual bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) = 0;
+  virtual bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq) = 0;
   /// The same, given the plant model's M(q) and C(q,dq) dq + G(q) at the (q, dq) passed in (the
   /// control law computed them on an identical model); an engine may use them or ignore them.
-  virtual bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6& M,
-                       const Vec6& nle) = 0;
+  virtual bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat& M, const Vec& nle) = 0;
   /// With an actuator lag (an engine built with one): the actuator's torque tau_a follows the held
   /// `command`, T_a dtau_a/dt = command - tau_a, integrated with (q, dq), and the joints feel
   /// tau_a + `external` (the disturbance, which no actuator filters). Advances (q, dq, tau_a).
   /// `M`, `nle` (or null) as in advance.
-  virtual bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q,
-                                Vec6& dq, Vec6& tau_a, const Mat6* M, const Vec6* nle) = 0;
+  virtual bool advance_actuated(double t0, double t1, const Vec& command, const Vec& external, Vec& q, Vec& dq,
+                                Vec& tau_a, const Mat* M, const Vec* nle) = 0;
   /// rk4 steps of the following advances (ours; an engine with its own step ignores it): a period
   /// cut in two parts (a fractional latency) shares the period's substeps between them.
   virtual void set_substeps(int /*substeps*/) {}
@@ -86,30 +89,35 @@ class Plant {
   /// Evaluations of the right-hand side (ours) or MuJoCo steps (mj_step calls) so far.
   virtual long rhs_evaluations() const = 0;
 };
+using Plant = BasicPlant<UrArm>;
+using ChainPlant = BasicPlant<ChainArm>;
 
 /// Owns the SUNDIALS context, state vector and integrator memory of one plant; one per thread.
-class PlantIntegrator final : public Plant {
+/// Instantiated for both arms (plant.cpp): PlantIntegrator, ChainPlantIntegrator.
+template <class Arm>
+class BasicPlantIntegrator final : public BasicPlant<Arm> {
  public:
+  using Vec = typename Arm::Vec;
+  using Mat = typename Arm::Mat;
   /// `actuator_lag`: T_a [s] of a first-order actuator (the state grows by the joints' torques;
   /// advance_actuated then, not advance), or 0 for none.
-  PlantIntegrator(const RobotModel& plant, const IntegratorOptions& options, double actuator_lag = 0);
-  ~PlantIntegrator();
-  PlantIntegrator(const PlantIntegrator&) = delete;
-  PlantIntegrator& operator=(const PlantIntegrator&) = delete;
+  BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options, double actuator_lag = 0);
+  ~BasicPlantIntegrator() override;
+  BasicPlantIntegrator(const BasicPlantIntegrator&) = delete;
+  BasicPlantIntegrator& operator=(const BasicPlantIntegrator&) = delete;
 
   /// Advances (q, dq) from t0 to t1 under the total joint torque `tau` (control + disturbance),
   /// held constant. Returns false on a solver failure or a non-finite state; `error()` says why.
   /// rk4 restarts the integrator only when a run starts, after a failure, or when t0 or (q, dq)
   /// differ (bitwise) from the time and state the previous call returned; results are the same.
-  bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) override;
+  bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq) override;
   /// The same, given this plant model's M(q) and C(q,dq) dq + G(q) at the (q, dq) passed in (the
   /// control law computed them there on an identical model): right-hand sides at exactly that
   /// state, the first of the interval, only solve with them. The same bits as without them; the
   /// caller guarantees they belong to this model and state.
-  bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6& M,
-               const Vec6& nle) override;
-  bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q, Vec6& dq,
-                        Vec6& tau_a, const Mat6* M, const Vec6* nle) override;
+  bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat& M, const Vec& nle) override;
+  bool advance_actuated(double t0, double t1, const Vec& command, const Vec& external, Vec& q, Vec& dq, Vec& tau_a,
+                        const Mat* M, const Vec* nle) override;
   void set_substeps(int substeps) override;
   const std::string& error() const override { return error_; }
   long rhs_evaluations() const override;
@@ -119,10 +127,13 @@ class PlantIntegrator final : public Plant {
   struct Impl;
 
  private:
-  bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6* M,
-               const Vec6* nle, Vec6* tau_a);
+  bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat* M, const Vec* nle, Vec* tau_a);
   std::unique_ptr<Impl> impl_;
   std::string error_;
 };
+extern template class BasicPlantIntegrator<UrArm>;
+extern template class BasicPlantIntegrator<ChainArm>;
+using PlantIntegrator = BasicPlantIntegrator<UrArm>;
+using ChainPlantIntegrator = BasicPlantIntegrator<ChainArm>;
 
 }  // namespace smctune

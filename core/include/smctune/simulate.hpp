@@ -9,6 +9,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/arm.hpp"
 #include "smctune/control.hpp"
 #include "smctune/experiment.hpp"
 #include "smctune/metrics.hpp"
@@ -38,9 +39,13 @@ struct SimResult {
 /// Models and reference of an experiment, built once and reused for every gains candidate.
 struct PreparedExperiment {
   Experiment experiment;
-  RobotModel plant;
-  RobotModel controller_model;
+  /// The plant and the controller's model: DH parameter sets (UR kernels), or URDF arms (the
+  /// generic kernels): exactly one of the two pairs is set (is_urdf()).
+  std::optional<RobotModel> plant, controller_model;
+  std::optional<ChainArmModel> chain_plant, chain_controller_model;
   Reference reference;
+  /// The experiment's initial error on every joint of the arm.
+  VecN initial_error;
   /// The plant and the controller's model have identical parameters: the control law's M(q) and
   /// C dq + G at a sample are then the plant's own, and its first right-hand side reuses them.
   bool plant_is_controller_model = false;
@@ -51,20 +56,33 @@ struct PreparedExperiment {
   /// the same controller model and reference spec (scenario sets that vary only the plant share
   /// one), copied instead of rebuilt.
   explicit PreparedExperiment(Experiment e, const Where& at, const Reference* built = nullptr);
+  bool is_urdf() const { return chain_plant.has_value(); }
+  int joints() const { return static_cast<int>(initial_error.size()); }
+  /// The controller model's torque limits, one per joint [N m].
+  VecN torque_limit() const;
+  /// The name of the controller's model (the parameter set or the URDF robot).
+  const std::string& controller_model_name() const;
 };
 
 /// Runs one closed loop. `trace` receives the samples (cleared first); the run allocates nothing
-/// per period once the trace has capacity.
+/// per period once the trace has capacity. The controller must be the experiment's kind (a
+/// Controller for a DH set, a ChainController for a URDF arm: std::invalid_argument otherwise).
 SimResult simulate(const PreparedExperiment& experiment, Controller& controller, Trace& trace);
+SimResult simulate(const PreparedExperiment& experiment, ChainController& controller, Trace& trace);
+/// The law of `gains` on the experiment's controller model; the gains must fit the arm's joints
+/// (Gains::check_joints; std::invalid_argument otherwise).
 SimResult simulate(const PreparedExperiment& experiment, const Gains& gains, Trace& trace);
 
 /// The disturbance generator, exposed for tests: the k-th call returns the torque of period k.
 class Disturbance {
  public:
   explicit Disturbance(const DisturbanceSpec& spec);
-  Vec6 next();
+  Vec6 next();              ///< six joints
+  VecN next(int joints);    ///< the same draws, for `joints` joints
 
  private:
+  template <class Vec>
+  void draw(Vec& d);
   DisturbanceSpec spec_;
   std::mt19937_64 rng_;
   StandardNormal normal_;

@@ -8,12 +8,14 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/joint_series.hpp"
 #include "smctune/model.hpp"
 #include "smctune/names.hpp"
 
 namespace smctune {
 
 class Where;
+class ChainArmModel;
 
 enum class PathShape { circle, square };
 inline constexpr EnumName<PathShape> kPathShapes[] = {{PathShape::circle, "circle"}, {PathShape::square, "square"}};
@@ -105,9 +107,10 @@ inline constexpr double kMaxDuration = 3600.0;  ///< longest run [s]
 struct ReferenceSpec {
   PathSpec path;
   FilterSpec filter;
-  /// Joint configuration at t = 0; selects the IK branch [rad]. Default: the paper's initial angles
-  /// read as CoppeliaSim joint angles, (0, 11pi/18, 5pi/6, -pi/2, pi/2, 0) in DH (docs/MODEL.md).
-  Vec6 q_start = paper_initial_configuration();
+  /// Joint configuration at t = 0, one value per joint of the arm; selects the IK branch [rad].
+  /// Default: the paper's initial angles read as CoppeliaSim joint angles, (0, 11pi/18, 5pi/6,
+  /// -pi/2, pi/2, 0) in DH (docs/MODEL.md); a URDF arm's experiment gives its own.
+  VecN q_start = paper_initial_configuration();
   double duration = 10.0;       ///< [s], in (0, kMaxDuration]
   double dt = 1e-3;             ///< sample time (the control period) [s], > 0
   /// A path is rejected if a singularity measure (kinematics.hpp) drops below these along it.
@@ -139,8 +142,8 @@ struct Reference {
   double dt = 1e-3;
   std::vector<double> t;
   std::vector<Vec3> p_path;        ///< the Cartesian path before IK and filtering
-  std::vector<Vec6> q_ik;          ///< IK of the path (nearest branch, unwrapped), unfiltered
-  std::vector<Vec6> q, dq, qdd;    ///< filtered joint reference
+  JointSeries q_ik;                ///< IK of the path (nearest branch, unwrapped), unfiltered
+  JointSeries q, dq, qdd;          ///< filtered joint reference
   std::vector<Vec3> p_d;           ///< FK(q) of the filtered reference: the tool point tracked
   Mat3 orientation = Mat3::Identity();
   std::size_t size() const { return t.size(); }
@@ -151,6 +154,10 @@ struct Reference {
 /// than the spec allows, or if the filtered reference breaks a joint position or velocity limit of
 /// `model`.
 Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, const Where& at);
+/// The same on a URDF arm: the path (lengths as given: scale_with_reach is an InputError, and so
+/// is an orientation not held from the start) solved by path_ik (path_ik.hpp) from q_start, then
+/// the same filter and limit checks (the arm's URDF limits).
+Reference make_reference(const ChainArmModel& model, const ReferenceSpec& spec, const Where& at);
 
 /// The joint-space filter of make_reference applied to one sampled signal: (w / (s + w))^order,
 /// w = 2 pi cutoff_hz, started at rest at y0 (all derivatives zero), input u[k] at t_k = k dt

@@ -21,14 +21,29 @@ using Mat6 = Eigen::Matrix<double, kDof, kDof>;
 using Jacobian = Eigen::Matrix<double, 6, kDof>;  ///< rows: linear (3) then angular (3), base frame
 using Pose = Eigen::Isometry3d;
 
+inline constexpr int kMaxJoints = 12;  ///< the most joints an arm (a Chain) may have
+
+/// Joint vectors of any arm: size = the arm's joints, capacity kMaxJoints (no heap).
+using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxJoints, 1>;
+/// Joint-space matrices (the mass matrix): n x n, capacity kMaxJoints x kMaxJoints.
+using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxJoints, kMaxJoints>;
+
 /// A per-joint field of a config struct's field list (fields.hpp): one number (the same for every
-/// joint) or an array of 6.
+/// joint) or an array, of 6 for a Vec6 (a UR parameter set's), of 1 to kMaxJoints for a VecN (an
+/// arm-independent setting: one value holds for every joint, see for_joints).
 template <class V>
 struct PerJoint {
   V& value;
 };
 inline PerJoint<Vec6> per_joint(Vec6& v) { return {v}; }
 inline PerJoint<const Vec6> per_joint(const Vec6& v) { return {v}; }
+inline PerJoint<VecN> per_joint(VecN& v) { return {v}; }
+inline PerJoint<const VecN> per_joint(const VecN& v) { return {v}; }
+
+/// A per-joint setting on an arm of `joints` joints: its one value on every joint, or its values
+/// if there are `joints` of them; an InputError at `at` ("has 6 values, the arm has 7 joints")
+/// otherwise (fields.cpp).
+VecN for_joints(const VecN& v, int joints, const Where& at);
 
 /// A field (fields.hpp) that applies only when `on` (a condition on fields listed before it, so already read):
 /// written only then; given otherwise, an InputError "<why>".

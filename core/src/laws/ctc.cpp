@@ -4,23 +4,30 @@
 namespace smctune {
 namespace {
 
-class Ctc final : public law_detail::ModelBasedController {
+template <class Arm>
+class Ctc final : public law_detail::ModelBasedController<Arm> {
+  using Base = law_detail::ModelBasedController<Arm>;
+  using typename Base::Vec;
+  using Base::finish;
+  using Base::gain;
+  using Base::joints;
+
  public:
-  Ctc(const RobotModel& model, const Gains& g)
-      : ModelBasedController(model), kp_(g.vec("Kp")), kd_(g.vec("Kd")), ki_(g.vec("Ki")) {}
+  Ctc(const typename Arm::Model& model, const Gains& g)
+      : Base(model), kp_(gain(g, "Kp")), kd_(gain(g, "Kd")), ki_(gain(g, "Ki")) {}
   void reset() override { integral_.setZero(); }
-  void compute(const ControlInput& in, double dt, ControlOutput& out) override {
-    const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
+  void compute(const typename Base::Input& in, double dt, typename Base::Output& out) override {
+    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
     // eq. (33); the integral of e is the rectangle sum of the samples before this one
-    const Vec6 v = in.qdd_d + kp_.cwiseProduct(e) + kd_.cwiseProduct(de) + ki_.cwiseProduct(integral_);
+    const Vec v = in.qdd_d + kp_.cwiseProduct(e) + kd_.cwiseProduct(de) + ki_.cwiseProduct(integral_);
     integral_ += e * dt;
     out.s.setZero();
     finish(in, v, out);
   }
 
  private:
-  Vec6 kp_, kd_, ki_;
-  Vec6 integral_ = Vec6::Zero();
+  Vec kp_, kd_, ki_;
+  Vec integral_ = Base::zeros();
 };
 
 }  // namespace
@@ -53,7 +60,7 @@ const LawDescriptor& ctc_law() {
                         "above Routh-Hurwitz's Ki < Kp Kd for every Kp Kd < 1e6: unstable in most of the box")
            .tuned_by_default()},
       nullptr,
-      [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Ctc>(m, g); }};
+      &law_detail::Makers<Ctc>::ur, &law_detail::Makers<Ctc>::chain};
   return law;
 }
 

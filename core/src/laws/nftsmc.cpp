@@ -12,15 +12,22 @@
 namespace smctune {
 namespace {
 
-class Nftsmc final : public law_detail::ModelBasedController {
+template <class Arm>
+class Nftsmc final : public law_detail::ModelBasedController<Arm> {
+  using Base = law_detail::ModelBasedController<Arm>;
+  using typename Base::Vec;
+  using Base::finish;
+  using Base::gain;
+  using Base::joints;
+
  public:
-  Nftsmc(const RobotModel& model, const Gains& g)
-      : ModelBasedController(model), alpha_(g.vec("alpha")), beta_(g.vec("beta")), k1_(g.vec("K1")),
-        k2_(g.vec("K2")), l1_(g.scalar("lambda1")), l2_(g.scalar("lambda2")) {}
-  void compute(const ControlInput& in, double, ControlOutput& out) override {
-    const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
-    Vec6 v;
-    for (int i = 0; i < kDof; ++i) {
+  Nftsmc(const typename Arm::Model& model, const Gains& g)
+      : Base(model), alpha_(gain(g, "alpha")), beta_(gain(g, "beta")), k1_(gain(g, "K1")),
+        k2_(gain(g, "K2")), l1_(g.scalar("lambda1")), l2_(g.scalar("lambda2")) {}
+  void compute(const typename Base::Input& in, double, typename Base::Output& out) override {
+    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
+    Vec v(joints());
+    for (int i = 0; i < joints(); ++i) {
       const double ae = std::abs(e[i]), ad = std::abs(de[i]);
       const double s = e[i] + alpha_[i] * signed_power(e[i], l1_) + beta_[i] * signed_power(de[i], l2_);
       out.s[i] = s;
@@ -32,7 +39,7 @@ class Nftsmc final : public law_detail::ModelBasedController {
   }
 
  private:
-  Vec6 alpha_, beta_, k1_, k2_;
+  Vec alpha_, beta_, k1_, k2_;
   double l1_, l2_;
 };
 
@@ -78,7 +85,7 @@ const LawDescriptor& nftsmc_law() {
        law_detail::rate_gain("K1", 20, "reaching-law linear gain [1/s]"),
        law_detail::switching_gain("K2", 2, "reaching-law switching gain [rad/s^2]")},
       &check,
-      [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Nftsmc>(m, g); }};
+      &law_detail::Makers<Nftsmc>::ur, &law_detail::Makers<Nftsmc>::chain};
   return law;
 }
 

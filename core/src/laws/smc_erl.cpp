@@ -6,14 +6,21 @@
 namespace smctune {
 namespace {
 
-class SmcErl final : public law_detail::ModelBasedController {
+template <class Arm>
+class SmcErl final : public law_detail::ModelBasedController<Arm> {
+  using Base = law_detail::ModelBasedController<Arm>;
+  using typename Base::Vec;
+  using Base::finish;
+  using Base::gain;
+  using Base::joints;
+
  public:
-  SmcErl(const RobotModel& model, const Gains& g)
-      : ModelBasedController(model), k3_(g.vec("K3")), k1_(g.vec("K1")), k2_(g.vec("K2")) {}
-  void compute(const ControlInput& in, double, ControlOutput& out) override {
-    const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
-    Vec6 v;
-    for (int i = 0; i < kDof; ++i) {
+  SmcErl(const typename Arm::Model& model, const Gains& g)
+      : Base(model), k3_(gain(g, "K3")), k1_(gain(g, "K1")), k2_(gain(g, "K2")) {}
+  void compute(const typename Base::Input& in, double, typename Base::Output& out) override {
+    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
+    Vec v(joints());
+    for (int i = 0; i < joints(); ++i) {
       const double s = k3_[i] * e[i] + de[i];
       out.s[i] = s;
       v[i] = in.qdd_d[i] + k3_[i] * de[i] + k1_[i] * s + k2_[i] * law_detail::sign(s);  // (34)
@@ -22,7 +29,7 @@ class SmcErl final : public law_detail::ModelBasedController {
   }
 
  private:
-  Vec6 k3_, k1_, k2_;
+  Vec k3_, k1_, k2_;
 };
 
 }  // namespace
@@ -34,7 +41,7 @@ const LawDescriptor& smc_erl_law() {
        law_detail::rate_gain("K1", 20, "reaching-law linear gain [1/s]"),
        law_detail::switching_gain("K2", 2, "reaching-law switching gain [rad/s^2]")},
       nullptr,
-      [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<SmcErl>(m, g); }};
+      &law_detail::Makers<SmcErl>::ur, &law_detail::Makers<SmcErl>::chain};
   return law;
 }
 

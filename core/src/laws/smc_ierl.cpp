@@ -12,16 +12,23 @@ namespace {
 
 double boundary_h(const Gains& g) { return 1.0 / std::pow(g.scalar("Delta"), g.scalar("alpha_over_beta")); }
 
-class SmcIerl final : public law_detail::ModelBasedController {
+template <class Arm>
+class SmcIerl final : public law_detail::ModelBasedController<Arm> {
+  using Base = law_detail::ModelBasedController<Arm>;
+  using typename Base::Vec;
+  using Base::finish;
+  using Base::gain;
+  using Base::joints;
+
  public:
-  SmcIerl(const RobotModel& model, const Gains& g)
-      : ModelBasedController(model), mu1_(g.vec("mu1")), mu2_(g.vec("mu2")), k1_(g.vec("K1")), k2_(g.vec("K2")),
+  SmcIerl(const typename Arm::Model& model, const Gains& g)
+      : Base(model), mu1_(gain(g, "mu1")), mu2_(gain(g, "mu2")), k1_(gain(g, "K1")), k2_(gain(g, "K2")),
         r1_(g.scalar("m_over_p")), r2_(g.scalar("k_over_l")), eps_(g.scalar("eps")), h_(boundary_h(g)),
         log_eps_(std::log(eps_)) {}
-  void compute(const ControlInput& in, double, ControlOutput& out) override {
-    const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
-    Vec6 v;
-    for (int i = 0; i < kDof; ++i) {
+  void compute(const typename Base::Input& in, double, typename Base::Output& out) override {
+    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
+    Vec v(joints());
+    for (int i = 0; i < joints(); ++i) {
       const double a = std::abs(e[i]), sg = law_detail::sign(e[i]);
       // |e|^r as exp(r ln|e|): one logarithm serves both terms (pow is three times dearer)
       const double la = std::log(a), le = a > eps_ ? la : log_eps_;
@@ -38,7 +45,7 @@ class SmcIerl final : public law_detail::ModelBasedController {
   }
 
  private:
-  Vec6 mu1_, mu2_, k1_, k2_;
+  Vec mu1_, mu2_, k1_, k2_;
   double r1_, r2_, eps_, h_, log_eps_;
 };
 
@@ -113,7 +120,7 @@ const LawDescriptor& smc_ierl_law() {
                         "regularisation far below the run's errors",
                         "the regularisation reaches the run's errors")},
       &check,
-      [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<SmcIerl>(m, g); }};
+      &law_detail::Makers<SmcIerl>::ur, &law_detail::Makers<SmcIerl>::chain};
   return law;
 }
 

@@ -14,15 +14,22 @@
 namespace smctune {
 namespace {
 
-class Stsmc final : public law_detail::ModelBasedController {
+template <class Arm>
+class Stsmc final : public law_detail::ModelBasedController<Arm> {
+  using Base = law_detail::ModelBasedController<Arm>;
+  using typename Base::Vec;
+  using Base::finish;
+  using Base::gain;
+  using Base::joints;
+
  public:
-  Stsmc(const RobotModel& model, const Gains& g)
-      : ModelBasedController(model), lambda_(g.vec("lambda")), k1_(g.vec("k1")), k2_(g.vec("k2")) {}
+  Stsmc(const typename Arm::Model& model, const Gains& g)
+      : Base(model), lambda_(gain(g, "lambda")), k1_(gain(g, "k1")), k2_(gain(g, "k2")) {}
   void reset() override { z_.setZero(); }
-  void compute(const ControlInput& in, double dt, ControlOutput& out) override {
-    const Vec6 e = in.q_d - in.q, de = in.dq_d - in.dq;
-    Vec6 v;
-    for (int i = 0; i < kDof; ++i) {
+  void compute(const typename Base::Input& in, double dt, typename Base::Output& out) override {
+    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
+    Vec v(joints());
+    for (int i = 0; i < joints(); ++i) {
       const double s = de[i] + lambda_[i] * e[i];
       out.s[i] = s;
       v[i] = in.qdd_d[i] + lambda_[i] * de[i] + k1_[i] * std::sqrt(std::abs(s)) * law_detail::sign(s) + z_[i];
@@ -32,8 +39,8 @@ class Stsmc final : public law_detail::ModelBasedController {
   }
 
  private:
-  Vec6 lambda_, k1_, k2_;
-  Vec6 z_ = Vec6::Zero();
+  Vec lambda_, k1_, k2_;
+  Vec z_ = Base::zeros();
 };
 
 }  // namespace
@@ -61,7 +68,7 @@ const LawDescriptor& stsmc_law() {
            .tuned_by_default()
            .scales_with_period(1)},
       nullptr,
-      [](const RobotModel& m, const Gains& g) -> std::unique_ptr<Controller> { return std::make_unique<Stsmc>(m, g); }};
+      &law_detail::Makers<Stsmc>::ur, &law_detail::Makers<Stsmc>::chain};
   return law;
 }
 

@@ -45,7 +45,7 @@ struct ScenarioSpec {
   std::optional<double> duration;               ///< [s] shorter horizons for quick jobs
   std::optional<double> steady_after;           ///< [s] metrics.steady_after (must be < duration)
   std::optional<ModelSpec> plant;               ///< another plant (variation); controller model kept
-  std::optional<Vec6> initial_error;            ///< [rad] replaces the experiment's (sampled sets)
+  std::optional<VecN> initial_error;            ///< [rad] replaces the experiment's (sampled sets), one per joint
   std::optional<LoopProfile> loop;              ///< replaces the experiment's loop (loop.hpp)
   /// Set when the scenario is sample `sample_index` of a "sample" block (sample.hpp): the block is
   /// what a recorded job holds, and it expands to the same scenarios again.
@@ -75,6 +75,9 @@ struct ScenarioSpec {
 /// The longest control period (reference.dt) of resolved scenarios [s]: the period the default
 /// gain bounds follow (default_parameters); kBoundsPeriod for none. Unresolved ones are loaded from `c`.
 double slowest_period(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c = shipped_catalogue());
+/// The joints of the scenarios' arm (6 for a DH set, the URDF arm's otherwise); scenarios on arms
+/// of different joint counts are an InputError at `at` (the scenario list).
+int scenario_joints(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c, const Where& at);
 /// A scenario list as a field (fields.hpp): plain entries and {"sample": {...}} blocks, expanded in
 /// place when read (each entry validated); written with each block once, where its scenarios stand.
 template <class List>

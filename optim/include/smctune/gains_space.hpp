@@ -17,16 +17,18 @@ namespace smctune {
 class Where;
 
 /// Parameter names are the gains-file keys ("mu1", "K1", "m_over_p", ...); a gain tuned per joint
-/// appears as six parameters "K1[0]" ... "K1[5]".
+/// appears as one parameter per joint of the arm, "K1[0]" ... "K1[5]" on six joints.
 class GainsSpace {
  public:
   GainsSpace() = default;
-  GainsSpace(ParameterSpace space, Gains base, std::vector<std::string> per_joint);
+  /// `joints`: the arm's (the base gains must fit it: Gains::check_joints).
+  GainsSpace(ParameterSpace space, Gains base, std::vector<std::string> per_joint, int joints = kDof);
 
   const LawDescriptor& law() const { return base_.law(); }
   const ParameterSpace& space() const { return space_; }
   const Gains& base() const { return base_; }
   const std::vector<std::string>& per_joint() const { return per_joint_; }
+  int joints() const { return joints_; }
   int size() const { return space_.size(); }
   /// The law's description of parameter i (its gain, per joint or not).
   const GainSpec& spec(int i) const;
@@ -40,6 +42,7 @@ class GainsSpace {
   ParameterSpace space_;
   Gains base_;
   std::vector<std::string> per_joint_;
+  int joints_ = kDof;
 };
 
 /// The law's gains in descriptor order with their default bounds, scales and reasons, for a loop
@@ -78,10 +81,12 @@ struct SpaceSpec {
 };
 /// The space `spec` names for `base`'s law, the gains not tuned and the start taken from `base`, at
 /// a control period of `period` (default_parameters). Every check names its field below `at`.
-GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period = kBoundsPeriod);
+/// `joints`: the arm's (the scenarios' joint count).
+GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period = kBoundsPeriod,
+                         int joints = kDof);
 /// read_fields then resolve_space.
 GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const Where& at,
-                                 double period = kBoundsPeriod);
+                                 double period = kBoundsPeriod, int joints = kDof);
 /// The spec of a space, in full: every tuned gain, its bounds and scale (a recorded job).
 SpaceSpec space_spec(const GainsSpace& space);
 nlohmann::json to_json(const GainsSpace& space);  ///< to_json_fields(space_spec(space))

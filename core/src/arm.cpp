@@ -1,0 +1,22 @@
+#include "smctune/arm.hpp"
+
+#include <cmath>
+
+namespace smctune {
+
+ChainArmModel::ChainArmModel(UrdfRobot robot) : robot_(std::move(robot)), chain_(robot_.chain) {
+  const Where at(robot_.name.empty() ? "arm" : robot_.name);
+  robot_.limits.validate(robot_.chain, at);
+  robot_.friction.validate(robot_.chain, at);
+  friction_ = (robot_.friction.viscous.array() != 0).any() || (robot_.friction.coulomb.array() != 0).any();
+}
+
+VecN ChainArmModel::friction_torque(const VecN& dq) const {
+  const double v0 = JointFriction{}.coulomb_velocity;
+  VecN f(dof());
+  for (int i = 0; i < dof(); ++i)
+    f[i] = robot_.friction.viscous[i] * dq[i] + robot_.friction.coulomb[i] * std::tanh(dq[i] / v0);
+  return f;
+}
+
+}  // namespace smctune
