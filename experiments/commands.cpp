@@ -362,14 +362,16 @@ json golden_json(const std::vector<Run>& runs) {
 std::string compare_figures(const fs::path& dir, const std::vector<PreparedExperiment>& experiments,
                             std::size_t laws_count, const std::vector<Run>& runs) {
   std::vector<std::string> experiment_names;
+  std::vector<int> joints;
   std::vector<std::vector<double>> chatter;
   for (std::size_t e = 0; e < experiments.size(); ++e) {
     experiment_names.push_back(experiments[e].experiment.name);
+    joints.push_back(experiments[e].joints());
     chatter.emplace_back();
     for (std::size_t c = 0; c < laws_count; ++c)
       chatter.back().push_back(runs[e * laws_count + c].result.metrics.chattering.torque_variation_total);
   }
-  return make_compare_figures(dir.string(), experiment_names, chatter);
+  return make_compare_figures(dir.string(), experiment_names, joints, chatter);
 }
 
 }  // namespace

@@ -121,16 +121,18 @@ void stats_figure(std::ostringstream& os, const std::string& experiment) {
 
 /// Reads each trace once into datablocks (re-reading the 62-column CSV for every panel would be
 /// several times slower): $P<c>: t, x, z, x_d, z_d, tool error [mm] (every kPathDecimate-th row);
-/// $J<c>: t, q_d1..6, q1..6; $E<c>: t, e1..6; $T<c>: t, tau1..6 (every kDecimate-th row).
-void trace_datablocks(std::ostringstream& os, const std::string& experiment, const std::vector<int>& present) {
+/// $D<c>: t, q_d1..n; $J<c>: t, q1..n; $E<c>: t, e1..n; $T<c>: t, tau1..n (every kDecimate-th row),
+/// n the arm's joints (gnuplot's tables take at most 14 columns).
+void trace_datablocks(std::ostringstream& os, const std::string& experiment, const std::vector<int>& present,
+                      int joints) {
   os << "\n# ---- read the traces (columns by position, checked against the header row) ----\n";
   for (int c : present) {
     const std::string file = gq(std::string("../traces/") + experiment + "_" + law_at(c).name + ".csv");
     const std::string n = std::to_string(c + 1);
-    auto col = [](const std::string& name) { return std::to_string(trace_column(name)); };
+    auto col = [joints](const std::string& name) { return std::to_string(trace_column(name, joints)); };
     std::vector<std::string> used = {"t", "x", "z", "x_d", "z_d", "tool_error"};
     for (const char* g : {"q", "q_d", "e", "tau"})
-      for (int i = 1; i <= 6; ++i) used.push_back(g + std::to_string(i));
+      for (int i = 1; i <= joints; ++i) used.push_back(g + std::to_string(i));
     os << "header_ok = 0\n"
        << "set table $header\n"
        << "plot " << file << " every ::0::0 using (header_ok = (";
@@ -144,20 +146,24 @@ void trace_datablocks(std::ostringstream& os, const std::string& experiment, con
     for (const char* name : {"x", "z", "x_d", "z_d", "tool_error"}) os << ":(1e3*$" << col(name) << ")";
     os << " with table\n"
        << "unset table\n"
+       << "set table $D" << n << "\n"
+       << "plot " << file << " every " << kDecimate << " using " << col("t");
+    for (int i = 1; i <= joints; ++i) os << ':' << col("q_d" + std::to_string(i));
+    os << " with table\n"
+       << "unset table\n"
        << "set table $J" << n << "\n"
        << "plot " << file << " every " << kDecimate << " using " << col("t");
-    for (const char* g : {"q_d", "q"})
-      for (int i = 1; i <= 6; ++i) os << ':' << col(g + std::to_string(i));
+    for (int i = 1; i <= joints; ++i) os << ':' << col("q" + std::to_string(i));
     os << " with table\n"
        << "unset table\n"
        << "set table $E" << n << "\n"
        << "plot " << file << " every " << kDecimate << " using " << col("t");
-    for (int i = 1; i <= 6; ++i) os << ':' << col("e" + std::to_string(i));
+    for (int i = 1; i <= joints; ++i) os << ':' << col("e" + std::to_string(i));
     os << " with table\n"
        << "unset table\n"
        << "set table $T" << n << "\n"
        << "plot " << file << " every " << kDecimate << " using " << col("t");
-    for (int i = 1; i <= 6; ++i) os << ':' << col("tau" + std::to_string(i));
+    for (int i = 1; i <= joints; ++i) os << ':' << col("tau" + std::to_string(i));
     os << " with table\n"
        << "unset table\n";
   }
@@ -267,26 +273,26 @@ struct JointFigure {
   const char* what;
   const char* block;
   const char* ylabel;  // sprintf format with the joint number
-  int first_column;    // column of joint 1 in the datablock
-  bool desired;        // also draw q_d (column 1 + j of $J)
+  bool desired;        // also draw q_d (column 1 + j of $D)
 };
 constexpr JointFigure kJointFigures[] = {
-    {"joints", "joint positions, desired and actual", "J", "q_%d [rad]", 8, true},
-    {"errors", "joint tracking errors e = q_d - q", "E", "e_%d [rad]", 2, false},
-    {"torques", "joint torques", "T", "{/Symbol t}_%d [N m]", 2, false}};
+    {"joints", "joint positions, desired and actual", "J", "q_%d [rad]", true},
+    {"errors", "joint tracking errors e = q_d - q", "E", "e_%d [rad]", false},
+    {"torques", "joint torques", "T", "{/Symbol t}_%d [N m]", false}};
 
-/// The panels' geometry (margins at fixed screen positions, so that the axes align), written once
-/// per script before the figures that use it.
-void joint_panel_geometry(std::ostringstream& os) {
-  os << "\n# 2 x 3 panel geometry (screen coordinates)\n"
+/// The panels' geometry, three a row (margins at fixed screen positions, so that the axes align),
+/// written once per script before the figures that use it.
+void joint_panel_geometry(std::ostringstream& os, int joints) {
+  const int rows = (joints + 2) / 3;
+  os << "\n# " << rows << " x 3 panel geometry (screen coordinates)\n"
      << "px0 = 0.065; px1 = 0.985; pgx = 0.075; py0 = 0.07; py1 = 0.875; pgy = 0.11\n"
-     << "pw = (px1 - px0 - 2*pgx) / 3.0; ph = (py1 - py0 - pgy) / 2.0\n";
+     << "pw = (px1 - px0 - 2*pgx) / 3.0; ph = (py1 - py0 - " << rows - 1 << "*pgy) / " << rows << ".0\n";
 }
 
 /// `joints`, `errors` and `torques` figures; the torques of the most chattering laws (`chatter`:
 /// each law's total torque variation) are drawn first, so that they do not hide the others.
 void joint_figure(std::ostringstream& os, const std::string& experiment, const Curves& curves, const JointFigure& f,
-                  const std::vector<double>& chatter) {
+                  const std::vector<double>& chatter, int joints) {
   const char* panel_margins =
       "set lmargin at screen px0 + ((j-1)%3)*(pw+pgx); set rmargin at screen px0 + ((j-1)%3)*(pw+pgx) + pw; "
       "set tmargin at screen py1 - ((j-1)/3)*(ph+pgy); set bmargin at screen py1 - ((j-1)/3)*(ph+pgy) - ph";
@@ -298,14 +304,14 @@ void joint_figure(std::ostringstream& os, const std::string& experiment, const C
      << "set multiplot title " << gq(experiment + ": " + f.what) << " noenhanced font ',14'\n"
      << "unset key\n"
      << "set xlabel 't [s]'\n"
-     << "do for [j=1:6] {\n"
+     << "do for [j=1:" << joints << "] {\n"
      << "  " << panel_margins << "\n"
      << "  set title sprintf('joint %d', j) font ',12'\n"
      << "  set ylabel sprintf('" << f.ylabel << "', j)\n"
      << "  plot ";
   for (std::size_t i = 0; i < order.size(); ++i)
-    os << (i ? ", \\\n       " : "") << curves.curve(order[i], f.block, "1:" + std::to_string(f.first_column - 1) + "+j");
-  if (f.desired) os << ", \\\n       " << curves.desired_curve("J", "1:1+j");
+    os << (i ? ", \\\n       " : "") << curves.curve(order[i], f.block, "1:1+j");
+  if (f.desired) os << ", \\\n       " << curves.desired_curve("D", "1:1+j");
   os << "\n"
      << "}\n"
      << curves.figure_legend(f.desired)
@@ -315,19 +321,19 @@ void joint_figure(std::ostringstream& os, const std::string& experiment, const C
 /// The script of one experiment's figures, in the order of kFigureKinds: the statistics from
 /// compare.csv, then (if any law has a trace) the trace figures.
 std::string experiment_script(const std::string& experiment, const std::vector<int>& present, int desired,
-                              const std::vector<double>& chatter) {
+                              const std::vector<double>& chatter, int joints) {
   std::ostringstream os;
   os << preamble("Figures of experiment " + experiment + " (cf. the paper's Figures 3-14)",
                  experiment + ".gp")
      << "experiment = " << gq(experiment) << "\n";
   stats_figure(os, experiment);
   if (present.empty()) return os.str();
-  trace_datablocks(os, experiment, present);
+  trace_datablocks(os, experiment, present, joints);
   const Curves curves{present, std::to_string(desired + 1)};
-  joint_panel_geometry(os);
+  joint_panel_geometry(os, joints);
   path_figure(os, experiment, curves);
   tool_error_figure(os, experiment, curves);
-  for (const JointFigure& f : kJointFigures) joint_figure(os, experiment, curves, f, chatter);
+  for (const JointFigure& f : kJointFigures) joint_figure(os, experiment, curves, f, chatter, joints);
   return os.str();
 }
 
@@ -381,7 +387,7 @@ std::string gq(const std::string& s) {
 }
 
 std::string make_compare_figures(const std::string& dir, const std::vector<std::string>& experiments,
-                                 const std::vector<std::vector<double>>& torque_variation) {
+                                 const std::vector<int>& joints, const std::vector<std::vector<double>>& torque_variation) {
   try {
     const fs::path fig_dir = fs::path(dir) / "figures";
     fs::create_directories(fig_dir);
@@ -415,7 +421,8 @@ std::string make_compare_figures(const std::string& dir, const std::vector<std::
       for (const char* kind : kFigureKinds)
         if (present.size() > 0 || std::string(kind) == "stats") job.pngs.push_back(e + "_" + kind + ".png");
       write_file_atomic((fig_dir / (e + ".gp")).string(),
-                        experiment_script(e, present, desired, torque_variation[&e - experiments.data()]));
+                        experiment_script(e, present, desired, torque_variation[&e - experiments.data()],
+                                          joints[static_cast<std::size_t>(&e - experiments.data())]));
       jobs.push_back(std::move(job));
     }
     if (!experiments.empty()) {

@@ -16,9 +16,9 @@ std::string gq(const std::string& s);
 /// of every run). The gnuplot scripts stay there (<experiment>.gp, summary.gp; re-run them from that
 /// directory), gnuplot's messages go to gnuplot.log. Returns a one-line note for the user (where
 /// the figures are, or why there are none: gnuplot missing or failing is reported, not fatal).
-/// `torque_variation[e][c]`: law c's total torque variation in experiment e (the most chattering
-/// torques are drawn first, under the others).
+/// `joints[e]`: experiment e's arm's joints (a panel each). `torque_variation[e][c]`: law c's total
+/// torque variation in experiment e (the most chattering torques are drawn first, under the others).
 std::string make_compare_figures(const std::string& dir, const std::vector<std::string>& experiments,
-                                 const std::vector<std::vector<double>>& torque_variation);
+                                 const std::vector<int>& joints, const std::vector<std::vector<double>>& torque_variation);
 
 }  // namespace smctune::cli

@@ -199,3 +199,8 @@ target_include_directories(test_urdf_refs PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${or
 target_link_libraries(test_urdf_refs PRIVATE ${KDL_PARSER_LIBRARY} ${TINYXML2_LIBRARY} ${orocos_kdl_LIBRARIES}
                       urdfdom::urdfdom_model console_bridge::console_bridge mujoco::mujoco)
 target_compile_definitions(test_urdf_refs PRIVATE SMCTUNE_TEST_URDF_DIR="${CMAKE_CURRENT_SOURCE_DIR}/urdf")
+# the closed loop on any arm: the UR5 on the generic kernels against the UR kernels, the Panda
+# against an independent loop on KDL (kdl_parser, as above)
+smctune_test(test_arm_loop test_arm_loop.cpp)
+target_include_directories(test_arm_loop PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(test_arm_loop PRIVATE ${KDL_PARSER_LIBRARY} ${TINYXML2_LIBRARY} ${orocos_kdl_LIBRARIES})

@@ -339,7 +339,10 @@ TEST(Loader, AWrittenExperimentReadsBackAsTheSameDocument) {
   for (const auto& entry : std::filesystem::directory_iterator(data_dir() + "/experiments")) {
     SCOPED_TRACE(entry.path().string());
     json doc = read_json_file(entry.path().string());
-    for (int without_models = 0; without_models < 2; ++without_models) {
+    // an experiment on a URDF arm gives the arm's joints: without its models it is the UR5's, and wrong
+    const bool urdf_arm = doc.contains("plant") && doc["plant"]["params"].is_string() &&
+                          !shipped_catalogue().urdf_file(doc["plant"]["params"]).empty();
+    for (int without_models = 0; without_models < (urdf_arm ? 1 : 2); ++without_models) {
       if (without_models) {
         doc.erase("plant");
         doc.erase("controller_model");

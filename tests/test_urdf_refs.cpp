@@ -57,6 +57,7 @@
 
 #include "kdl_chain.hpp"
 #include "smctune/catalogue.hpp"
+#include "kdl_urdf.hpp"
 #include "smctune/chain.hpp"
 #include "smctune/files.hpp"
 #include "smctune/urdf.hpp"
@@ -183,31 +184,6 @@ void report(const std::string& label, const std::string& engine, const std::vect
 using kdl::from_kdl;  // kdl_chain.hpp
 
 // ---- KDL from kdl_parser -------------------------------------------------------------------------
-
-/// The inertia of `element`'s segment plus every body fixed below it (through fixed joints only)
-/// except `skip`, in the segment's tip frame (= its URDF link frame), by KDL's arithmetic. Bodies
-/// beyond a moving joint are left out, as the loader leaves them out.
-KDL::RigidBodyInertia rigid_body(KDL::SegmentMap::const_iterator element, const std::string& skip) {
-  KDL::RigidBodyInertia I = GetTreeElementSegment(element->second).getInertia();
-  for (const KDL::SegmentMap::const_iterator& c : GetTreeElementChildren(element->second)) {
-    const KDL::Segment& s = GetTreeElementSegment(c->second);
-    if (s.getName() == skip || s.getJoint().getType() != KDL::Joint::Fixed) continue;
-    I = I + s.pose(0) * rigid_body(c, "");  // pose(0): the child's tip frame in this one
-  }
-  return I;
-}
-
-/// kdl_parser's tree of the file, getChain(base, tool), each segment's off-path fixed bodies added.
-KDL::Chain kdl_chain(const KDL::Tree& tree, const std::string& base, const std::string& tool) {
-  KDL::Chain chain;
-  EXPECT_TRUE(tree.getChain(base, tool, chain)) << base << " -> " << tool;
-  for (std::size_t i = 0; i < chain.segments.size(); ++i) {
-    KDL::Segment& s = chain.segments[i];
-    const std::string next = i + 1 < chain.segments.size() ? chain.segments[i + 1].getName() : "";
-    s.setInertia(rigid_body(tree.getSegment(s.getName()), next));
-  }
-  return chain;
-}
 
 /// Compares the kernels with KDL's chain solvers on kdl_parser's chain; returns the worsts.
 std::vector<Worst> against_kdl_chain(const UrdfRobot& robot, const KDL::Tree& tree, const States& st) {

@@ -89,9 +89,13 @@ void read_value(const json& v, const Where& at,
   if (v.is_object() && v.contains("urdf")) {  // a URDF arm written inline (a recorded experiment)
     UrdfSet u;
     read_fields(v, at, u, Presence::required);
+    try {
+      u.parse();
+    } catch (const InputError& e) {
+      at.fail(e.what(), "the URDF of \"" + u.name + "\"");
+    }
     f.params = u.name;
     f.urdf = std::move(u);
-    f.urdf->parse();
     return;
   }
   if (v.is_string()) {

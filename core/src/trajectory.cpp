@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include <nlohmann/json.hpp>
@@ -407,7 +408,11 @@ Reference make_reference(const ChainArmModel& model, const ReferenceSpec& spec, 
     ref.t[k] = t;
     ref.p_path[k] = path_point(path, centre, t, noise.at(t));
   }
-  const PathIkResult ik = path_ik(model.chain(), model.robot().limits, spec.q_start, ref.p_path, spec.dt, r);
+  // As on a UR arm, the joint speeds are checked after the filter: a path may itself jump (a noisy
+  // path's first knot off the start, the noisy square's corners), which the filter smooths.
+  PathIkOptions ik_options;
+  ik_options.max_speed_share = std::numeric_limits<double>::infinity();
+  const PathIkResult ik = path_ik(model.chain(), model.robot().limits, spec.q_start, ref.p_path, spec.dt, r, ik_options);
   for (std::size_t k = 0; k < ref.size(); ++k) ref.q_ik[k] = ik.q[k];
   const ChainLimits& L = model.robot().limits;
   filter_reference<Eigen::Dynamic>(ref, spec, L.position_min, L.position_max, L.velocity, where,

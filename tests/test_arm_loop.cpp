@@ -1,0 +1,266 @@
+// The closed loop on any arm (issue #20, item 3): the laws, the plant integrator, the loop's stages
+// and simulate() instantiated for the generic chain kernels (ChainArm), checked against
+//  * the UR fast path: the paper's UR5 run through the generic kernels (chain_from_dh) agrees with
+//    the same run through the UR kernels, for every law and under a real loop;
+//  * an independent loop on the Panda: KDL's dynamics from kdl_parser on the same URDF, a CTC law
+//    and classical RK4 written here (nothing of ours but the reference samples);
+// and the experiment files of a URDF arm: read, recorded inline, read back without data files,
+// and their mistakes named in one line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include <kdl/chaindynparam.hpp>
+#include <kdl/chainfdsolver_recursive_newton_euler.hpp>
+#include <kdl_parser/kdl_parser.hpp>
+#include <nlohmann/json.hpp>
+
+#include "kdl_urdf.hpp"
+#include "smctune/catalogue.hpp"
+#include "smctune/chain.hpp"
+#include "smctune/simulate.hpp"
+
+namespace smctune {
+namespace {
+
+using nlohmann::json;
+
+Experiment shortened(const std::string& name, double duration) {
+  Experiment e = load_experiment(name);
+  e.reference.duration = duration;
+  e.sim.metrics.steady_after = std::min(e.sim.metrics.steady_after, duration / 2);
+  return e;
+}
+
+/// The UR5 of `px` (a DH experiment) as a URDF arm would be: chain_from_dh with the set's limits.
+UrdfRobot ur5_as_chain(const RobotParams& p) {
+  UrdfRobot r;
+  r.name = p.name;
+  r.chain = chain_from_dh(p);
+  r.limits.position_min = p.position_min;
+  r.limits.position_max = p.position_max;
+  r.limits.velocity = p.velocity_limit;
+  r.limits.effort = p.torque_limit;
+  r.friction.viscous = VecN::Zero(kDof);
+  r.friction.coulomb = VecN::Zero(kDof);
+  return r;
+}
+
+/// The same prepared experiment with its models swapped for their generic-kernel twins (the
+/// reference samples, built by the UR closed form, are kept: both loops track the same ones).
+PreparedExperiment on_generic_kernels(PreparedExperiment px) {
+  px.chain_plant.emplace(ur5_as_chain(px.plant->params()));
+  px.chain_controller_model.emplace(ur5_as_chain(px.controller_model->params()));
+  px.plant.reset();
+  px.controller_model.reset();
+  return px;
+}
+
+/// The one line an experiment document raises when read and prepared as `file` ("" if none).
+std::string prepare_error(const json& doc, const std::string& file) {
+  try {
+    const PreparedExperiment px(experiment_from_json(doc, Where(file)), Where(file));
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    return msg;
+  }
+  return "";
+}
+
+double worst(const JointSeries& a, const JointSeries& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double d = 0;
+  for (std::size_t k = 0; k < std::min(a.size(), b.size()); ++k) d = std::max(d, (a[k] - b[k]).cwiseAbs().maxCoeff());
+  return d;
+}
+
+TEST(ArmLoop, TheUr5OnTheGenericKernelsRunsAsOnTheUrKernels) {
+  // Each right-hand side differs by round-off (1e-15 relative, test_chain); over 2 s of closed loop
+  // the states agree to 2.2e-16 rad for every law (measured), the sign-based ones included: no
+  // sliding variable came close enough to zero for the round-off to flip its sign. Held to 1e-10.
+  // a disturbance the UR5's wrist survives (circle-disturbed's 0.5 N m throws joint 6 past the speed
+  // bound within 40 ms under every law)
+  Experiment e = shortened("circle-uniform", 2.0);
+  e.disturbance.enabled = true;
+  e.disturbance.amplitude = 0.02;
+  const PreparedExperiment ur(e, "circle-uniform");
+  const PreparedExperiment generic = on_generic_kernels(ur);
+  ASSERT_TRUE(generic.is_urdf());
+  for (const LawDescriptor* law : laws()) {
+    Trace a, b;
+    const SimResult ra = simulate(ur, paper_gains(*law), a), rb = simulate(generic, paper_gains(*law), b);
+    ASSERT_EQ(ra.status, RunStatus::completed) << law->name << ": " << ra.reason;
+    ASSERT_EQ(rb.status, RunStatus::completed) << law->name << ": " << rb.reason;
+    ASSERT_EQ(a.size(), 2001u);
+    EXPECT_LE(worst(a.q, b.q), 1e-10) << law->name;
+    EXPECT_LE(worst(a.tau, b.tau), 1e-8) << law->name;
+    EXPECT_NEAR(ra.metrics.tool_rms, rb.metrics.tool_rms, 1e-12) << law->name;
+    std::printf("  %-8s UR5 generic vs UR kernels: max |dq| %.2e rad, tool rms %.3e vs %.3e m\n", law->name,
+                worst(a.q, b.q), ra.metrics.tool_rms, rb.metrics.tool_rms);
+  }
+}
+
+TEST(ArmLoop, TheGenericKernelsRunTheRealLoopAsTheUrKernels) {
+  // latency, encoder, difference velocities, rate limit and actuator lag: every stage of the loop
+  Experiment e = shortened("circle-uniform-ur-e-series", 1.0);
+  e.loop->torque_rate_limit = 2000;
+  e.loop->actuator_time_constant = 2e-3;
+  const PreparedExperiment ur(e, "e-series");
+  const PreparedExperiment generic = on_generic_kernels(ur);
+  Trace a, b;
+  simulate(ur, paper_gains("smc-ierl"), a);
+  simulate(generic, paper_gains("smc-ierl"), b);
+  ASSERT_TRUE(a.real_loop && b.real_loop);
+  ASSERT_EQ(a.size(), 501u);
+  std::printf("  real loop, UR5 generic vs UR kernels: max |dq| %.2e rad, max |d tau_applied| %.2e N m\n",
+              worst(a.q, b.q), worst(a.tau_applied, b.tau_applied));
+  EXPECT_LE(worst(a.q, b.q), 1e-10);
+  EXPECT_LE(worst(a.tau_applied, b.tau_applied), 1e-8);
+}
+
+// ---- an independent loop on the Panda ------------------------------------------------------------
+
+/// CTC (the paper's eq. 33: v = qdd_d + Kp e + Kd de + Ki sum of e dt before the sample, tau = M v +
+/// C dq + G clamped at the effort limits) on KDL's M, C dq, G, and classical RK4 with one step per
+/// period on KDL's forward dynamics under the held torque. Returns q at every sample.
+JointSeries kdl_ctc_loop(const PreparedExperiment& px, const UrdfRobot& robot, const std::string& file) {
+  KDL::Tree tree;
+  EXPECT_TRUE(kdl_parser::treeFromFile(file, tree));
+  const KDL::Chain chain = kdl_chain(tree, robot.base, robot.tool);
+  const KDL::Vector g(0, 0, -9.81);
+  KDL::ChainDynParam dyn(chain, g);
+  KDL::ChainFdSolver_RNE fd(chain, g);
+  const int n = robot.chain.dof();
+  const KDL::Wrenches none(chain.getNrOfSegments(), KDL::Wrench::Zero());
+  KDL::JntArray kq(n), kdq(n), ktau(n), out(n), kc(n), kg(n);
+  KDL::JntSpaceInertiaMatrix H(n);
+  auto qdd = [&](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& tau) {
+    kq.data = q;
+    kdq.data = dq;
+    ktau.data = tau;
+    EXPECT_GE(fd.CartToJnt(kq, kdq, ktau, none, out), 0);
+    return Eigen::VectorXd(out.data);
+  };
+  const Gains gains = paper_gains("ctc");
+  const Eigen::VectorXd kp = gains.for_joints("Kp", n), kd = gains.for_joints("Kd", n), ki = gains.for_joints("Ki", n);
+  const Reference& ref = px.reference;
+  const double h = ref.dt;
+  Eigen::VectorXd q = ref.q[0] - px.initial_error, dq = ref.dq[0], integral = Eigen::VectorXd::Zero(n);
+  JointSeries qs;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    qs.push_back(q);
+    if (k + 1 == ref.size()) break;
+    const Eigen::VectorXd e = ref.q[k] - q, de = ref.dq[k] - dq;
+    const Eigen::VectorXd v = ref.qdd[k] + kp.cwiseProduct(e) + kd.cwiseProduct(de) + ki.cwiseProduct(integral);
+    integral += e * h;
+    kq.data = q;
+    kdq.data = dq;
+    EXPECT_GE(dyn.JntToMass(kq, H), 0);
+    EXPECT_GE(dyn.JntToCoriolis(kq, kdq, kc), 0);
+    EXPECT_GE(dyn.JntToGravity(kq, kg), 0);
+    const Eigen::VectorXd limit = robot.limits.effort;
+    const Eigen::VectorXd tau = (H.data * v + kc.data + kg.data).cwiseMax(-limit).cwiseMin(limit);
+    const Eigen::VectorXd k1q = dq, k1v = qdd(q, dq, tau);
+    const Eigen::VectorXd k2q = dq + 0.5 * h * k1v, k2v = qdd(q + 0.5 * h * k1q, k2q, tau);
+    const Eigen::VectorXd k3q = dq + 0.5 * h * k2v, k3v = qdd(q + 0.5 * h * k2q, k3q, tau);
+    const Eigen::VectorXd k4q = dq + h * k3v, k4v = qdd(q + h * k3q, k4q, tau);
+    q += h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
+    dq += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  return qs;
+}
+
+TEST(ArmLoop, ThePandaLoopAgreesWithAnIndependentLoopOnKdl) {
+  const std::string file = shipped_catalogue().urdf_file("panda");
+  const PreparedExperiment px(shortened("panda-circle-uniform", 3.0), "panda-circle-uniform");
+  ASSERT_TRUE(px.is_urdf());
+  ASSERT_EQ(px.joints(), 7);
+  Trace tr;
+  const SimResult r = simulate(px, paper_gains("ctc"), tr);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  const JointSeries theirs = kdl_ctc_loop(px, px.chain_plant->robot(), file);
+  const double d = worst(tr.q, theirs);
+  std::printf("  panda CTC, 3 s: max |q - q_kdl| = %.2e rad\n", d);
+  EXPECT_LE(d, 1e-10);
+  // and it tracks: the run is a control task, not a free fall
+  EXPECT_LT(r.metrics.tool_steady_rms, 1e-3);
+}
+
+TEST(ArmLoop, EveryLawRunsEveryPandaExperiment) {
+  for (const char* name : {"panda-circle-uniform", "panda-circle-disturbed", "panda-circle-nonuniform",
+                           "panda-square-nonuniform"}) {
+    const PreparedExperiment px(shortened(name, 1.0), name);
+    for (const LawDescriptor* law : laws()) {
+      Trace tr;
+      const SimResult r = simulate(px, paper_gains(*law), tr);
+      EXPECT_EQ(r.status, RunStatus::completed) << name << " " << law->name << ": " << r.reason;
+      EXPECT_EQ(tr.joints(), 7);
+      EXPECT_EQ(r.metrics.joint_rms.size(), 7);
+    }
+  }
+}
+
+// ---- experiment files of a URDF arm ----------------------------------------------------------------
+
+TEST(ArmLoop, AUrdfExperimentIsRecordedInlineAndReadsBackWithoutDataFiles) {
+  const Experiment e = load_experiment("panda-circle-uniform");
+  ASSERT_TRUE(e.plant.is_urdf());
+  const json doc = to_json(e);
+  ASSERT_TRUE(doc["plant"]["params"].is_object());
+  EXPECT_EQ(doc["plant"]["params"]["name"], "panda");
+  EXPECT_NE(doc["plant"]["params"]["urdf"].get<std::string>().find("<robot"), std::string::npos);
+  // an empty catalogue: the recorded experiment needs no file
+  const Catalogue none("/nonexistent");
+  const Experiment back = experiment_from_json(doc, Where("recorded.json").within(none));
+  EXPECT_EQ(to_json(back), doc);
+  // the same bits from the recorded experiment
+  Trace a, b;
+  simulate(PreparedExperiment(shortened("panda-circle-uniform", 0.2), "a"), paper_gains("smc-ierl"), a);
+  Experiment short_back = back;
+  short_back.reference.duration = 0.2;
+  short_back.sim.metrics.steady_after = 0.1;
+  simulate(PreparedExperiment(short_back, "b"), paper_gains("smc-ierl"), b);
+  EXPECT_EQ(a.q, b.q);
+}
+
+TEST(ArmLoop, AUrdfArmsMistakesAreOneLineNamingTheField) {
+  const std::string file = "exp.json";
+  const json base = to_json(load_experiment("panda-circle-uniform"));
+  const auto message = [&](const std::function<void(json&)>& edit) {
+    json doc = base;
+    edit(doc);
+    return prepare_error(doc, file);
+  };
+  EXPECT_EQ(message([](json& d) { d["reference"]["q_start"] = json::array({0, 0, 0, 0, 0, 0}); }),
+            "exp.json: reference.q_start: must have 7 values, one per joint of the arm (got [0, 0, 0, 0, 0, 0])");
+  EXPECT_EQ(message([](json& d) { d["initial_error"] = json::array({0.1, 0.1}); }),
+            "exp.json: initial_error: has 2 values, the arm has 7 joints (got [0.1, 0.1])");
+  EXPECT_EQ(message([](json& d) { d["controller_model"]["params"] = "paper"; }),
+            "exp.json: controller_model.params: must be a URDF arm, as the plant is (got \"paper\")");
+  EXPECT_EQ(message([](json& d) { d["plant"]["payload"] = {{"mass", 1}, {"com", {0, 0, 0}}}; }),
+            "exp.json: plant.payload: applies to DH parameter sets only (a URDF arm carries its payload as a "
+            "link) (got an object)");
+  EXPECT_EQ(message([](json& d) { d["loop"] = {{"position_noise", json::array({1e-4, 1e-4})}}; }),
+            "exp.json: loop.position_noise: has 2 values, the arm has 7 joints (got [0.0001, 0.0001])");
+  const std::string bad_urdf = message([](json& d) { d["plant"]["params"]["urdf"] = "<robot name='x'>"; });
+  EXPECT_EQ(bad_urdf.rfind("exp.json: plant.params: ", 0),
+            0u) << bad_urdf;
+  // a path fitted to the UR5's reach, and an orientation the numerical IK does not hold
+  json doc = base;
+  doc["reference"]["path"]["scale_with_reach"] = true;
+  EXPECT_EQ(prepare_error(doc, file),
+            "exp.json: reference.path.scale_with_reach: applies to UR parameter sets only (give a URDF arm's "
+            "lengths as they are) (got true)");
+  // gains with another arm's joint count
+  Gains six = paper_gains("smc-erl");
+  six.set("K1", (Vec6() << 1, 2, 3, 4, 5, 6).finished());
+  const PreparedExperiment px(shortened("panda-circle-uniform", 0.1), "p");
+  Trace tr;
+  EXPECT_THROW(simulate(px, six, tr), InputError);
+}
+
+}  // namespace
+}  // namespace smctune
