@@ -31,6 +31,7 @@ add_library(smctune_core
   src/laws/nftsmc.cpp
   src/plant.cpp
   src/mjcf.cpp
+  src/mjcf_chain.cpp
   src/mujoco_plant.cpp
   src/experiment.cpp
   src/loop.cpp
