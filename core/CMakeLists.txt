@@ -32,6 +32,7 @@ add_library(smctune_core
   src/arm.cpp
   src/plant.cpp
   src/mjcf.cpp
+  src/mjcf_chain.cpp
   src/mujoco_plant.cpp
   src/experiment.cpp
   src/loop.cpp
