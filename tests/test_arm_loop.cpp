@@ -4,6 +4,7 @@
 //    the same run through the UR kernels, for every law and under a real loop;
 //  * an independent loop on the Panda: KDL's dynamics from kdl_parser on the same URDF, a CTC law
 //    and classical RK4 written here (nothing of ours but the reference samples);
+//  * MuJoCo on the MJCF of the same URDF (chain_to_mjcf), the loop's second engine;
 // and the experiment files of a URDF arm: read, recorded inline, read back without data files,
 // and their mistakes named in one line.
 #include <gtest/gtest.h>
@@ -187,6 +188,28 @@ TEST(ArmLoop, ThePandaLoopAgreesWithAnIndependentLoopOnKdl) {
   EXPECT_LE(d, 1e-10);
   // and it tracks: the run is a control task, not a free fall
   EXPECT_LT(r.metrics.tool_steady_rms, 1e-3);
+}
+
+TEST(ArmLoop, ThePandaOnMujocoRunsAsOnOurEngine) {
+  // MuJoCo 2.2.2 on the MJCF of the same URDF (torque motors), RK4 at 0.1 ms, against our RK4 at
+  // 1 ms, every law, 2 s, with test_mujoco's UR5 bounds. Measured: joints within 1.0e-12 rad, tool RMS
+  // within 1.4e-12 relative (the UR5: 1.1e-11 rad).
+  for (const LawDescriptor* law : laws()) {
+    const Experiment e = shortened("panda-circle-uniform-mujoco", 2.0);
+    Experiment ours_e = e;
+    ours_e.plant.engine = PlantEngine::smctune;
+    const PreparedExperiment mj(e, "mujoco"), ours(ours_e, "ours");
+    ASSERT_TRUE(mj.mujoco);
+    Trace a, b;
+    const SimResult ra = simulate(ours, paper_gains(*law), a), rb = simulate(mj, paper_gains(*law), b);
+    ASSERT_EQ(rb.status, RunStatus::completed) << law->name << ": " << rb.reason;
+    EXPECT_EQ(rb.rhs_evaluations, 10 * 2000);
+    const double rel = std::abs(rb.metrics.tool_rms / ra.metrics.tool_rms - 1);
+    std::printf("  %-8s panda on MuJoCo vs ours: max |dq| %.2e rad, tool RMS %.2e relative\n", law->name,
+                worst(a.q, b.q), rel);
+    EXPECT_LT(worst(a.q, b.q), 1e-9) << law->name;
+    EXPECT_LT(rel, 1e-6) << law->name;
+  }
 }
 
 TEST(ArmLoop, EveryLawRunsEveryPandaExperiment) {

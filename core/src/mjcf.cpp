@@ -1,57 +1,18 @@
 // The MJCF writer (docs/MODEL.md "MJCF") and the checks of the MuJoCo plant's options. Plain text:
 // nothing here calls MuJoCo.
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
-#include <cstdio>
 #include <sstream>
 
 #include "smctune/fields.hpp"
 #include "smctune/json_io.hpp"
 #include "smctune/mujoco.hpp"
+#include "mjcf_text.hpp"
 
 namespace smctune {
-namespace {
 
-std::string num(double v) {  // 17 significant digits: the double MuJoCo parses back is the same
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v == 0 ? 0.0 : v);  // no "-0"
-  return buf;
-}
-
-std::string nums(std::initializer_list<double> values) {
-  std::string s;
-  for (double v : values) s += (s.empty() ? "" : " ") + num(v);
-  return s;
-}
-
-std::string xml_escaped(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default:
-        // control characters are not allowed in XML 1.0 attributes; keep the name readable
-        out += (static_cast<unsigned char>(c) < 0x20) ? '_' : c;
-    }
-  }
-  return out;
-}
-
-const char* mjcf_integrator(MujocoIntegrator i) {
-  switch (i) {
-    case MujocoIntegrator::euler: return "Euler";
-    case MujocoIntegrator::rk4: return "RK4";
-    case MujocoIntegrator::implicit: return "implicit";
-  }
-  return "RK4";
-}
-
-}  // namespace
+using mjcf_text::num;
+using mjcf_text::nums;
+using mjcf_text::xml_escaped;
 
 void read_value(const nlohmann::json& v, const Where& at, MujocoIntegrator& out) {
   std::string text;
@@ -81,33 +42,17 @@ void validate_mujoco_options(const MujocoOptions& o, double period, const Where&
 
 namespace {
 
-/// A link's <inertial>: the principal axes of the inertia, computed here in double precision
-/// (MuJoCo 2.2.2's own diagonalisation of a `fullinertia`, Jacobi to its own tolerance, costs up to
-/// 5e-8 relative in qacc for the UR10's full URSim tensors; a diagonal tensor and its frame are
-/// taken as given).
-std::string inertial_xml(const LinkParams& L) {
-  const Eigen::SelfAdjointEigenSolver<Mat3> es(L.inertia);
-  Mat3 R = es.eigenvectors();
-  if (R.determinant() < 0) R.col(2) = -R.col(2);
-  const Eigen::Quaterniond qi(R);
-  const Vec3 Ip = es.eigenvalues();
-  return "<inertial pos=\"" + nums({L.com[0], L.com[1], L.com[2]}) + "\" quat=\"" + nums({qi.w(), qi.x(), qi.y(), qi.z()}) +
-         "\" mass=\"" + num(L.mass) + "\" diaginertia=\"" + nums({Ip[0], Ip[1], Ip[2]}) + "\"/>\n";
-}
+/// A link's <inertial> in principal axes (mjcf_text::inertial; MuJoCo 2.2.2's own diagonalisation
+/// of a `fullinertia`, Jacobi to its own tolerance, costs up to 5e-8 relative in qacc for the UR10's
+/// full URSim tensors; a diagonal tensor and its frame are taken as given).
+std::string inertial_xml(const LinkParams& L) { return mjcf_text::inertial(L.mass, L.com, Mat3::Identity(), L.inertia); }
 
 /// A motor per joint (ctrlrange = torque limit), or first-order filter actuators with an actuator lag.
 std::string actuators_xml(const RobotParams& p, const MujocoOptions& options) {
   std::ostringstream x;
   x << "  <actuator>\n";
-  for (int i = 0; i < kDof; ++i) {
-    x << "    ";
-    if (options.actuator_time_constant > 0)  // force = act, d act/dt = (ctrl - act) / T_a
-      x << "<general dyntype=\"filter\" dynprm=\"" << num(options.actuator_time_constant) << "\" gainprm=\"1\"";
-    else
-      x << "<motor";
-    x << " name=\"motor" << i + 1 << "\" joint=\"joint" << i + 1 << "\" gear=\"1\" ctrllimited=\"true\" ctrlrange=\""
-      << nums({-p.torque_limit[i], p.torque_limit[i]}) << "\"/>\n";
-  }
+  for (int i = 0; i < kDof; ++i)
+    x << "    " << mjcf_text::actuator("motor" + std::to_string(i + 1), "joint" + std::to_string(i + 1), p.torque_limit[i], options);
   x << "  </actuator>\n";
   return x.str();
 }
@@ -119,15 +64,8 @@ std::string to_mjcf(const RobotParams& p, const MujocoOptions& options) {
   x << "<!-- Written by smctune (docs/MODEL.md, \"MJCF\"): standard DH, body i is DH frame i; "
        "inertias about the centre of mass in frame i. -->\n";
   x << "<mujoco model=\"smctune-" << xml_escaped(p.name) << "\">\n";
-  // Explicit inertials only; no mass or inertia bounds, rebalancing or scaling by the compiler.
-  x << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" boundmass=\"0\" boundinertia=\"0\" "
-       "balanceinertia=\"false\" settotalmass=\"-1\"/>\n";
-  x << "  <option timestep=\"" << num(options.timestep) << "\" integrator=\""
-    << mjcf_integrator(options.integrator) << "\" gravity=\""
-    << nums({p.gravity[0], p.gravity[1], p.gravity[2]}) << "\">\n";
-  // Pure rigid-body dynamics: no contacts, no equality constraints, no joint limits.
-  x << "    <flag contact=\"disable\" equality=\"disable\" limit=\"disable\"/>\n";
-  x << "  </option>\n";
+  // Explicit inertials only; no bounds, rebalancing or scaling by the compiler; pure rigid-body dynamics.
+  x << mjcf_text::compiler_and_option(p.gravity, options);
   x << "  <worldbody>\n";
   std::string indent = "    ";
   for (int i = 0; i < kDof; ++i) {

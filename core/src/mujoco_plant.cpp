@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "smctune/json_io.hpp"
+#include "smctune/mjcf_chain.hpp"
 #include "smctune/mujoco.hpp"
 
 namespace smctune {
@@ -60,6 +61,11 @@ MujocoModel::MujocoModel(const RobotParams& params, const MujocoOptions& options
   compile(at, "parameter set \"" + params.name + "\"");
 }
 
+MujocoModel::MujocoModel(const UrdfRobot& robot, const MujocoOptions& options, const Where& at)
+    : mjcf_(chain_to_mjcf(robot, options)), options_(options) {
+  compile(at, "URDF arm \"" + robot.name + "\"");
+}
+
 MujocoModel::MujocoModel(const std::string& mjcf, const MujocoOptions& options, const std::string& file)
     : mjcf_(mjcf), options_(options) {
   compile(Where(file, "mjcf"), "the MJCF text");
@@ -90,10 +96,13 @@ void MujocoModel::compile(const Where& at, const std::string& value) {
     at.fail("MuJoCo rejected the model: " + msg, value);
   }
   warning_ = error;
-  if (model_->nq != kDof || model_->nv != kDof) {
+  if (model_->nq != model_->nv || model_->nv < 1 || model_->nv > kMaxJoints) {
+    const int nv = model_->nv;
     mj_deleteModel(model_);
     model_ = nullptr;
-    at.fail("MuJoCo's model must have 6 hinge joints", value);
+    at.fail("MuJoCo's model must have 1 to " + std::to_string(kMaxJoints) + " hinge or slide joints (it has " +
+                std::to_string(nv) + " degrees of freedom)",
+            value);
   }
   tool_site_ = mj_name2id(model_, mjOBJ_SITE, "tool");
   if (tool_site_ < 0) {
@@ -109,35 +118,40 @@ MujocoModel::~MujocoModel() {
 
 // ---- the plant --------------------------------------------------------------------------------
 
-MujocoPlant::MujocoPlant(const MujocoModel& model) : model_(model) {
+template <class Arm>
+BasicMujocoPlant<Arm>::BasicMujocoPlant(const MujocoModel& model) : model_(model), n_(model.model()->nv) {
+  if (Arm::kJoints > 0 && n_ != Arm::kJoints) throw std::logic_error("MujocoPlant: the model has another joint count");
   data_ = mj_makeData(model_.model());
   if (!data_) throw std::runtime_error("MuJoCo: mj_makeData failed");
 }
 
-MujocoPlant::~MujocoPlant() {
+template <class Arm>
+BasicMujocoPlant<Arm>::~BasicMujocoPlant() {
   if (data_) mj_deleteData(data_);
 }
 
-bool MujocoPlant::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6&,
-                          const Vec6&) {
+template <class Arm>
+bool BasicMujocoPlant<Arm>::advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat&, const Vec&) {
   return advance(t0, t1, tau, q, dq);
 }
 
-bool MujocoPlant::advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) {
-  for (int i = 0; i < kDof; ++i) data_->qfrc_applied[i] = tau[i];  // held for every step of the period
+template <class Arm>
+bool BasicMujocoPlant<Arm>::advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq) {
+  for (int i = 0; i < n_; ++i) data_->qfrc_applied[i] = tau[i];  // held for every step of the period
   return step(t0, t1, q, dq);
 }
 
-bool MujocoPlant::advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q,
-                                   Vec6& dq, Vec6& tau_a, const Mat6*, const Vec6*) {
-  if (model_.model()->na != kDof) throw std::logic_error("MujocoPlant: the model has no actuator lag");
-  for (int i = 0; i < kDof; ++i) {
+template <class Arm>
+bool BasicMujocoPlant<Arm>::advance_actuated(double t0, double t1, const Vec& command, const Vec& external, Vec& q,
+                                             Vec& dq, Vec& tau_a, const Mat*, const Vec*) {
+  if (model_.model()->na != n_) throw std::logic_error("MujocoPlant: the model has no actuator lag");
+  for (int i = 0; i < n_; ++i) {
     data_->ctrl[i] = command[i];
     data_->act[i] = tau_a[i];
     data_->qfrc_applied[i] = external[i];
   }
   if (!step(t0, t1, q, dq)) return false;
-  for (int i = 0; i < kDof; ++i) tau_a[i] = data_->act[i];
+  for (int i = 0; i < n_; ++i) tau_a[i] = data_->act[i];
   if (!tau_a.allFinite()) {
     error_ = "non-finite actuator torque at t = " + format_value(t1);
     return false;
@@ -145,7 +159,8 @@ bool MujocoPlant::advance_actuated(double t0, double t1, const Vec6& command, co
   return true;
 }
 
-bool MujocoPlant::step(double t0, double t1, Vec6& q, Vec6& dq) {
+template <class Arm>
+bool BasicMujocoPlant<Arm>::step(double t0, double t1, Vec& q, Vec& dq) {
   const mjModel* m = model_.model();
   mjData* d = data_;
   const double h = m->opt.timestep, period = t1 - t0;
@@ -155,7 +170,7 @@ bool MujocoPlant::step(double t0, double t1, Vec6& q, Vec6& dq) {
              format_value(h) + " s";
     return false;
   }
-  for (int i = 0; i < kDof; ++i) {
+  for (int i = 0; i < n_; ++i) {
     d->qpos[i] = q[i];
     d->qvel[i] = dq[i];
   }
@@ -180,7 +195,7 @@ bool MujocoPlant::step(double t0, double t1, Vec6& q, Vec6& dq) {
     error_ = e.what();
     return false;
   }
-  for (int i = 0; i < kDof; ++i) {
+  for (int i = 0; i < n_; ++i) {
     q[i] = d->qpos[i];
     dq[i] = d->qvel[i];
   }
@@ -190,5 +205,8 @@ bool MujocoPlant::step(double t0, double t1, Vec6& q, Vec6& dq) {
   }
   return true;
 }
+
+template class BasicMujocoPlant<UrArm>;
+template class BasicMujocoPlant<ChainArm>;
 
 }  // namespace smctune

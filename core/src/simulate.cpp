@@ -44,12 +44,11 @@ PreparedExperiment::PreparedExperiment(Experiment e, const Where& at, const Refe
     initial_error = for_joints(experiment.initial_error, kDof, at / "initial_error");
   }
   if (experiment.plant.engine == PlantEngine::mujoco) {
-    if (p.is_urdf())
-      (at / "plant" / "engine").fail("\"mujoco\" runs DH parameter sets only, so far (issue #20)", "\"mujoco\"");
     check_plant_engine(experiment, at / "plant");
     MujocoOptions options = experiment.plant.mujoco;
     if (experiment.loop) options.actuator_time_constant = experiment.loop->actuator_time_constant;
-    mujoco = std::make_shared<const MujocoModel>(plant->params(), options, at / "plant");
+    mujoco = p.is_urdf() ? std::make_shared<const MujocoModel>(chain_plant->robot(), options, at / "plant")
+                         : std::make_shared<const MujocoModel>(plant->params(), options, at / "plant");
   }
 }
 
@@ -107,6 +106,7 @@ std::unique_ptr<Plant> make_plant(const PreparedExperiment& px, const RobotModel
   return std::make_unique<PlantIntegrator>(plant, px.experiment.sim.integrator, lag);
 }
 std::unique_ptr<ChainPlant> make_plant(const PreparedExperiment& px, const ChainArmModel& plant, double lag) {
+  if (px.mujoco) return std::make_unique<ChainMujocoPlant>(*px.mujoco);
   return std::make_unique<ChainPlantIntegrator>(plant, px.experiment.sim.integrator, lag);
 }
 

@@ -97,7 +97,7 @@ void read_value(const json& v, const Where& at, ScenarioList<std::vector<Scenari
     entry.allow("sample");
     entry.finish();
     const auto spec = std::make_shared<const SampleSpec>(sample_spec_from_json(v[i].at("sample"), at[i] / "sample"));
-    for (ScenarioSpec& s : expand_sample(spec)) f.list.push_back(std::move(s));
+    for (ScenarioSpec& s : expand_sample(spec, at[i] / "sample")) f.list.push_back(std::move(s));
   }
 }
 

@@ -82,6 +82,18 @@ Eigen::Matrix<double, N, 1> draw_components(const std::vector<SampleDistribution
   return v;
 }
 
+/// One draw per joint of an arm of `joints` joints, in joint order from one generator (one
+/// distribution: each joint's own draw of it), as draw_components. InputError at `at` for a
+/// per-joint list of another length.
+VecN draw_joints(const Components<Eigen::Dynamic>& c, int joints, std::mt19937_64 rng, const Where& at) {
+  if (!c.one && static_cast<int>(c.each.size()) != joints)
+    at.fail("has " + std::to_string(c.each.size()) + " distributions, the arm has " + std::to_string(joints) + " joints",
+            format_json(write_any(c.each)));
+  VecN v(joints);
+  for (int i = 0; i < joints; ++i) v[i] = draw(c.each[c.one ? 0 : static_cast<std::size_t>(i)], rng);
+  return v;
+}
+
 }  // namespace
 
 double draw(const SampleDistribution& d, std::mt19937_64& rng) {
@@ -97,13 +109,18 @@ double draw(const SampleDistribution& d, std::mt19937_64& rng) {
 
 template <int N>
 void read_value(const json& v, const Where& at, Components<N>& out) {
-  if (v.is_array() && v.size() != static_cast<std::size_t>(N))
+  if constexpr (N == Eigen::Dynamic) {
+    if (v.is_array() && (v.empty() || v.size() > static_cast<std::size_t>(kMaxJoints)))
+      at.fail("must be one distribution or an array of 1 to " + std::to_string(kMaxJoints) + ", one per joint",
+              format_json(v));
+  } else if (v.is_array() && v.size() != static_cast<std::size_t>(N)) {
     at.fail("must be one distribution or an array of " + std::to_string(N), format_json(v));
+  }
   out.one = !v.is_array();
   if (out.one) {
     SampleDistribution d;
     read_any(v, at, d, Presence::optional);
-    out.each.assign(static_cast<std::size_t>(N), d);
+    out.each.assign(N == Eigen::Dynamic ? 1 : static_cast<std::size_t>(N), d);
     return;
   }
   read_any(v, at, out.each, Presence::optional);
@@ -111,6 +128,7 @@ void read_value(const json& v, const Where& at, Components<N>& out) {
 
 template <int N>
 json write_value(const Components<N>& c) {
+  if (N == Eigen::Dynamic && c.one) return write_any(c.each[0]);
   return write_any(c.each);
 }
 
@@ -136,12 +154,17 @@ SampleSpec sample_spec_from_json(const json& node, const Where& at) {
 
 json to_json(const SampleSpec& s) { return to_json_fields(s); }
 
-std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>& spec) {
+std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>& spec, const Where& at) {
   const SampleSpec& s = *spec;
   std::vector<ScenarioSpec> out;
   out.reserve(static_cast<std::size_t>(s.count));
   const ModelSpec base_plant = s.base.plant ? *s.base.plant : s.base.base->plant;
-  const RobotParams& set = *base_plant.set;  // resolved where the experiment or plant was parsed
+  // resolved where the experiment or plant was parsed: a DH set, or a URDF arm
+  const int joints = base_plant.urdf ? base_plant.urdf->parse().chain.dof() : kDof;
+  if (base_plant.urdf && (s.payload_mass || s.payload_com || s.viscous_friction || s.coulomb_friction))
+    (at / (s.payload_mass || s.payload_com ? "payload_mass" : "viscous_friction"))
+        .fail("applies to DH parameter sets only (the base plant is the URDF arm " + base_plant.urdf->name + ")",
+              "a distribution");
   for (std::size_t i = 0; i < static_cast<std::size_t>(s.count); ++i) {
     ScenarioSpec sc = s.base;
     sc.sample = spec;
@@ -152,7 +175,7 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
       p.mass_scale = draw(*s.mass_scale, rng);
     }
     if (s.payload_mass || s.payload_com) {
-      Payload pl = p.payload ? *p.payload : set.payload;
+      Payload pl = p.payload ? *p.payload : base_plant.set->payload;
       if (s.payload_mass) {
         auto rng = stream(s.seed, i, payload_mass_stream);
         pl.mass = draw(*s.payload_mass, rng);
@@ -160,9 +183,9 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
       if (s.payload_com) pl.com = draw_components<3>(s.payload_com->each, stream(s.seed, i, payload_com_stream));
       p.payload = pl;
     }
-    if (s.armature) p.armature = draw_components<kDof>(s.armature->each, stream(s.seed, i, armature_stream));
+    if (s.armature) p.armature = draw_joints(*s.armature, joints, stream(s.seed, i, armature_stream), at / "armature");
     if (s.viscous_friction || s.coulomb_friction) {
-      JointFriction f = p.friction ? *p.friction : set.friction;
+      JointFriction f = p.friction ? *p.friction : base_plant.set->friction;
       if (s.viscous_friction)
         f.viscous = draw_components<kDof>(s.viscous_friction->each, stream(s.seed, i, viscous_stream));
       if (s.coulomb_friction)
@@ -175,7 +198,8 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
     }
     sc.plant = p;
     if (s.initial_error)
-      sc.initial_error = draw_components<kDof>(s.initial_error->each, stream(s.seed, i, initial_error_stream));
+      sc.initial_error =
+          draw_joints(*s.initial_error, joints, stream(s.seed, i, initial_error_stream), at / "initial_error");
     if (s.disturbance_seeds) sc.disturbance_seed = stream(s.seed, i, disturbance_seed_stream)();
     if (s.noise_seeds) sc.noise_seed = stream(s.seed, i, noise_seed_stream)();
     out.push_back(std::move(sc));

@@ -11,6 +11,7 @@
 
 #include "smctune/model.hpp"
 #include "smctune/plant.hpp"
+#include "smctune/urdf.hpp"
 
 struct mjModel_;
 struct mjData_;
@@ -52,6 +53,8 @@ void read_value(const nlohmann::json& v, const Where& at, MujocoIntegrator& out)
 class MujocoModel {
  public:
   MujocoModel(const RobotParams& params, const MujocoOptions& options, const Where& at);
+  /// A URDF arm: chain_to_mjcf(robot, options) (mjcf_chain.hpp), torque motors.
+  MujocoModel(const UrdfRobot& robot, const MujocoOptions& options, const Where& at);
   /// Compiles MJCF text as given (tests); `file` names it in messages.
   MujocoModel(const std::string& mjcf, const MujocoOptions& options, const std::string& file);
   ~MujocoModel();
@@ -86,30 +89,37 @@ std::string mujoco_version();
 /// calls mj_step period / timestep times; the state read back is (qpos, qvel). A step that raises a
 /// MuJoCo warning (bad qpos, qvel or qacc: MuJoCo would silently reset the state) or an error, or a
 /// non-finite state, fails the period with the reason in error(). No heap allocation per period.
-class MujocoPlant final : public Plant {
+template <class Arm>
+class BasicMujocoPlant final : public BasicPlant<Arm> {
  public:
-  explicit MujocoPlant(const MujocoModel& model);
-  ~MujocoPlant() override;
-  MujocoPlant(const MujocoPlant&) = delete;
-  MujocoPlant& operator=(const MujocoPlant&) = delete;
-
-  bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq) override;
+  using Vec = typename Arm::Vec;
+  using Mat = typename Arm::Mat;
+  /// `model` must have the arm's joints (a UR set: 6; std::logic_error otherwise).
+  explicit BasicMujocoPlant(const MujocoModel& model);
+  ~BasicMujocoPlant() override;
+  BasicMujocoPlant(const BasicMujocoPlant&) = delete;
+  BasicMujocoPlant& operator=(const BasicMujocoPlant&) = delete;
+  bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq) override;
   /// MuJoCo computes its own dynamics: the model terms are ignored.
-  bool advance(double t0, double t1, const Vec6& tau, Vec6& q, Vec6& dq, const Mat6& M,
-               const Vec6& nle) override;
+  bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat& M, const Vec& nle) override;
   /// The model's filter actuators (MujocoOptions::actuator_time_constant > 0): ctrl = command,
   /// act = tau_a, qfrc_applied = external; act read back.
-  bool advance_actuated(double t0, double t1, const Vec6& command, const Vec6& external, Vec6& q, Vec6& dq,
-                        Vec6& tau_a, const Mat6* M, const Vec6* nle) override;
+  bool advance_actuated(double t0, double t1, const Vec& command, const Vec& external, Vec& q, Vec& dq, Vec& tau_a,
+                        const Mat* M, const Vec* nle) override;
   const std::string& error() const override { return error_; }
   long rhs_evaluations() const override { return steps_; }  ///< mj_step calls so far
 
  private:
   const MujocoModel& model_;
-  bool step(double t0, double t1, Vec6& q, Vec6& dq);  ///< the period's mj_step calls
+  const int n_;  ///< joints
+  bool step(double t0, double t1, Vec& q, Vec& dq);  ///< the period's mj_step calls
   mjData_* data_ = nullptr;
   std::string error_;
   long steps_ = 0;
 };
+extern template class BasicMujocoPlant<UrArm>;
+extern template class BasicMujocoPlant<ChainArm>;
+using MujocoPlant = BasicMujocoPlant<UrArm>;            ///< on a UR set
+using ChainMujocoPlant = BasicMujocoPlant<ChainArm>;    ///< on a URDF arm
 
 }  // namespace smctune

@@ -54,7 +54,8 @@ using SampleDistribution = std::variant<double, UniformDraw, NormalDraw>;
 double draw(const SampleDistribution& d, std::mt19937_64& rng);
 
 /// A distribution per component of an N-vector: one (drawn independently per component) or an
-/// array of N; read as N, written as the array.
+/// array of N; read as N, written as the array. N = Eigen::Dynamic: per joint of any arm, one
+/// distribution (kept as one, written as one) or an array of 1 to kMaxJoints, one per joint.
 template <int N>
 struct Components {
   std::vector<SampleDistribution> each;
@@ -73,10 +74,10 @@ struct SampleSpec {
   std::optional<SampleDistribution> mass_scale;        ///< [0.001, 1000]
   std::optional<SampleDistribution> payload_mass;      ///< [kg], [0, 1e4]
   std::optional<Components<3>> payload_com;            ///< [m], [-100, 100]
-  std::optional<Components<kDof>> armature;            ///< [kg m^2], [0, 1e4]
-  std::optional<Components<kDof>> viscous_friction;    ///< [N m s/rad], [0, 1e4]
-  std::optional<Components<kDof>> coulomb_friction;    ///< [N m], [0, 1e6]
-  std::optional<Components<kDof>> initial_error;       ///< [rad], [-pi, pi]
+  std::optional<Components<Eigen::Dynamic>> armature;  ///< [kg m^2], [0, 1e4], per joint
+  std::optional<Components<kDof>> viscous_friction;    ///< [N m s/rad], [0, 1e4] (DH sets)
+  std::optional<Components<kDof>> coulomb_friction;    ///< [N m], [0, 1e6] (DH sets)
+  std::optional<Components<Eigen::Dynamic>> initial_error;  ///< [rad], [-pi, pi], per joint
   bool disturbance_seeds = false;  ///< a drawn disturbance seed per sample
   bool noise_seeds = false;        ///< a drawn path-noise seed per sample
   std::optional<std::vector<PlantEngine>> engines;  ///< drawn with equal probability; unset: the base plant's
@@ -113,8 +114,10 @@ struct SampleSpec {
 SampleSpec sample_spec_from_json(const nlohmann::json& node, const Where& at);
 nlohmann::json to_json(const SampleSpec& spec);
 
-/// The `count` scenarios of a block, in index order; each points back to `spec`.
-std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>& spec);
+/// The `count` scenarios of a block, in index order; each points back to `spec`. InputError at `at`
+/// (the block) for a draw the base plant cannot take (another joint count, a DH-only draw on a
+/// URDF arm).
+std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>& spec, const Where& at);
 
 /// What was drawn for each sampled scenario of `scenarios` (others are skipped): [{"scenario",
 /// "sample", "mass_scale", "payload", "armature", "friction", "initial_error", "disturbance_seed",
