@@ -151,8 +151,11 @@ int run_laws() {
                   format_value(g.lower).c_str(), format_value(g.upper).c_str(), g.log_scale ? "log" : "linear");
     std::printf("\nWhy the bounds are where they are:\n\n");
     for (const GainSpec& g : law->gains)
-      std::printf("- `%s`: lower %s: %s; upper %s: %s%s\n", g.key, format_value(g.lower).c_str(), g.why_lower,
-                  format_value(g.upper).c_str(), g.why_upper, g.odd_ratio ? " (an odd ratio: snapped in results)" : "");
+      std::printf("- `%s`: lower %s: %s; upper %s: %s%s%s\n", g.key, format_value(g.lower).c_str(), g.why_lower,
+                  format_value(g.upper).c_str(), g.why_upper, g.odd_ratio ? " (an odd ratio: snapped in results)" : "",
+                  g.authority_bound ? " (the UR5's authority: on a URDF arm a job derives the bound from the arm's "
+                                      "own limits and M(q0) at its first scenario's start)"
+                                    : "");
     std::printf("\n");
   }
   return 0;

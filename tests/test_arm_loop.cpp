@@ -21,7 +21,9 @@
 #include "kdl_urdf.hpp"
 #include "smctune/catalogue.hpp"
 #include "smctune/chain.hpp"
+#include "smctune/json_io.hpp"
 #include "smctune/simulate.hpp"
+#include "smctune/tuning.hpp"
 
 namespace smctune {
 namespace {
@@ -224,6 +226,31 @@ TEST(ArmLoop, EveryLawRunsEveryPandaExperiment) {
       EXPECT_EQ(r.metrics.joint_rms.size(), 7);
     }
   }
+}
+
+TEST(ArmLoop, ASwitchingGainsBoundFollowsTheArmsAuthority) {
+  // SMC-IERL's K2 stops where the switching term alone saturates a joint: min_i tau_max_i / M_ii(q0),
+  // here from KDL's mass matrix of the same URDF at the first scenario's start
+  const JobConfig job = job_from_json(read_json_file(data_dir() + "/jobs/panda-smc-ierl.json"), Where("panda-smc-ierl.json"));
+  const Experiment e = load_experiment("panda-circle-uniform");
+  const UrdfRobot robot = e.controller_model.resolve_urdf("p");
+  KDL::Tree tree;
+  ASSERT_TRUE(kdl_parser::treeFromFile(shipped_catalogue().urdf_file("panda"), tree));
+  const KDL::Chain chain = kdl_chain(tree, robot.base, robot.tool);
+  KDL::ChainDynParam dyn(chain, KDL::Vector(0, 0, -9.81));
+  KDL::JntArray q(7);
+  q.data = e.reference.q_start;
+  KDL::JntSpaceInertiaMatrix H(7);
+  ASSERT_GE(dyn.JntToMass(q, H), 0);
+  double authority = 1e300;
+  for (int i = 0; i < 7; ++i) authority = std::min(authority, robot.limits.effort[i] / H(i, i));
+  const Parameter& k2 = job.space.space().parameters()[static_cast<std::size_t>(job.space.space().index_of("K2"))];
+  std::printf("  panda K2 upper bound %.6g rad/s^2 (%s)\n", k2.upper, k2.upper_reason.c_str());
+  EXPECT_NEAR(k2.upper, authority, 1e-12 * authority);
+  EXPECT_NE(k2.upper_reason.find("of panda at its first scenario's start"), std::string::npos) << k2.upper_reason;
+  // a UR job keeps the stated bound (the default job does not move)
+  const JobConfig ur = job_from_json(read_json_file(data_dir() + "/jobs/default.json"), Where("default.json"));
+  EXPECT_EQ(ur.space.space().parameters()[static_cast<std::size_t>(ur.space.space().index_of("K2"))].upper, 200);
 }
 
 // ---- experiment files of a URDF arm ----------------------------------------------------------------

@@ -19,4 +19,13 @@ VecN ChainArmModel::friction_torque(const VecN& dq) const {
   return f;
 }
 
+Authority switching_authority(const ChainArmModel& model, const VecN& q) {
+  ChainWorkspace ws;
+  const MatN M = mass_matrix(model.chain(), ws, q);
+  Authority a{model.torque_limit()[0] / M(0, 0), 0};
+  for (int i = 1; i < model.dof(); ++i)
+    if (model.torque_limit()[i] / M(i, i) < a.acceleration) a = {model.torque_limit()[i] / M(i, i), i};
+  return a;
+}
+
 }  // namespace smctune

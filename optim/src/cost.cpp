@@ -71,18 +71,22 @@ double slowest_period(const std::vector<ScenarioSpec>& scenarios, const Catalogu
   return period > 0 ? period : kBoundsPeriod;
 }
 
-int scenario_joints(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c, const Where& at) {
-  int joints = 0;
+ScenarioArm scenario_arm(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c, const Where& at) {
+  ScenarioArm arm;
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     const ScenarioSpec& s = scenarios[i];
     const Experiment e = s.base ? *s.base : load_experiment(s.experiment, c);
     const int n = e.plant.urdf ? e.plant.urdf->parse().chain.dof() : kDof;
-    if (joints != 0 && n != joints)
-      at[i].fail("is an arm of " + std::to_string(n) + " joints, the scenarios before it " + std::to_string(joints),
+    if (i > 0 && n != arm.joints)
+      at[i].fail("is an arm of " + std::to_string(n) + " joints, the scenarios before it " + std::to_string(arm.joints),
                  "\"" + e.name + "\"");
-    joints = n;
+    arm.joints = n;
+    if (i == 0 && e.controller_model.urdf) {
+      const ChainArmModel model(e.controller_model.resolve_urdf(at[i] / "controller_model"));
+      arm.authority = ArmAuthority{model.name(), switching_authority(model, e.reference.q_start)};
+    }
   }
-  return joints > 0 ? joints : kDof;
+  return arm;
 }
 
 void read_value(const json& v, const Where& at, ScenarioList<std::vector<ScenarioSpec>> f) {

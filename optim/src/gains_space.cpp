@@ -43,10 +43,17 @@ const GainSpec& spec_of(const LawDescriptor& law, const std::string& name) {
 
 }  // namespace
 
-std::vector<Parameter> default_parameters(const LawDescriptor& law, double period) {
+std::vector<Parameter> default_parameters(const LawDescriptor& law, double period, const ArmAuthority* arm) {
   std::vector<Parameter> out;
   for (const GainSpec& g : law.gains) {
     out.push_back({g.key, g.lower, g.upper, g.log_scale ? Scale::log : Scale::linear, g.why_lower, g.why_upper});
+    if (g.authority_bound && arm) {
+      Parameter& p = out.back();
+      p.upper = arm->authority.acceleration;
+      p.upper_reason = "min_i tau_max_i / M_ii(q0) = " + format_value(p.upper) + " rad/s^2 (joint " +
+                       std::to_string(arm->authority.joint + 1) + " of " + arm->arm +
+                       " at its first scenario's start): the switching term alone saturates a joint";
+    }
     if (g.period_power > 0 && period != kBoundsPeriod) {
       Parameter& p = out.back();
       p.upper = g.upper * std::pow(kBoundsPeriod / period, g.period_power);
@@ -124,8 +131,9 @@ void check_gain_names(const LawDescriptor& law, const std::vector<std::string>& 
 
 /// The default bounds with the spec's moved; a bound the job moves loses the default's reason (a
 /// recorded job restates the defaults).
-std::vector<Parameter> bounds_of(const SpaceSpec& spec, const LawDescriptor& law, const Where& at, double period) {
-  std::vector<Parameter> bounds = default_parameters(law, period);
+std::vector<Parameter> bounds_of(const SpaceSpec& spec, const LawDescriptor& law, const Where& at, double period,
+                                 const ArmAuthority* arm) {
+  std::vector<Parameter> bounds = default_parameters(law, period, arm);
   for (const auto& [name, given] : spec.bounds) {
     const GainSpec& d = known_gain(law, name, at / "bounds" / name);
     for (Parameter& p : bounds)
@@ -203,7 +211,8 @@ std::vector<Parameter> tuned_parameters(const std::vector<Parameter>& bounds, co
 
 }  // namespace
 
-GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period, int joints) {
+GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period, int joints,
+                         const ArmAuthority* arm) {
   const LawDescriptor& law = base.law();
   base.check_joints(joints, Where(at.file(), "start"));
   check_gain_names(law, spec.per_joint, at / "per_joint");
@@ -218,7 +227,7 @@ GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& 
     for (const GainSpec& g : law.gains)
       if (g.tuned) tune.push_back(g.key);
   }
-  const std::vector<Parameter> bounds = bounds_of(spec, law, at, period);
+  const std::vector<Parameter> bounds = bounds_of(spec, law, at, period, arm);
   check_bounds(spec, bounds, tune, base, at, joints);
   const std::vector<Parameter> params = tuned_parameters(bounds, tune, spec.per_joint, joints);
   if (params.empty()) (at / "tune").fail("selects no gain to tune", "[]");

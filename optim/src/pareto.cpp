@@ -57,11 +57,12 @@ ParetoJob resolve_pareto_job(const ParetoSpec& s, const Where& at) {
   j.scenarios = s.cost.scenarios;
   j.held_out = s.cost.held_out;
   if (j.scenarios.empty()) (at / "cost" / "scenarios").fail("must list at least one scenario", "[]");
-  const int joints = scenario_joints(j.scenarios, catalogue(at), at / "cost" / "scenarios");
+  const ScenarioArm arm = scenario_arm(j.scenarios, catalogue(at), at / "cost" / "scenarios");
   for (const LawDescriptor* k : kinds) {
     const auto it = s.spaces.find(k->name);
     j.spaces.push_back(resolve_space(it == s.spaces.end() ? SpaceSpec{} : it->second, paper_gains(*k),
-                                     at / "spaces" / k->name, slowest_period(j.scenarios, catalogue(at)), joints));
+                                     at / "spaces" / k->name, slowest_period(j.scenarios, catalogue(at)), arm.joints,
+                                     arm.authority ? &*arm.authority : nullptr));
   }
 
   if (s.objectives) {

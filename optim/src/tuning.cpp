@@ -67,8 +67,9 @@ JobConfig resolve_job(const JobSpec& s, const Where& at) {
   if (&start.law() != &law) (at / "start").fail("gains are for another controller", start.name());
   j.cost = s.cost;
   j.cost.validate(at / "cost");
-  j.space = resolve_space(s.space, start, at / "space", slowest_period(j.cost.scenarios, catalogue(at)),
-                          scenario_joints(j.cost.scenarios, catalogue(at), at / "cost" / "scenarios"));
+  const ScenarioArm arm = scenario_arm(j.cost.scenarios, catalogue(at), at / "cost" / "scenarios");
+  j.space = resolve_space(s.space, start, at / "space", slowest_period(j.cost.scenarios, catalogue(at)), arm.joints,
+                          arm.authority ? &*arm.authority : nullptr);
   if (s.pipeline.empty()) (at / "pipeline").fail("must list at least one stage", "[]");
   for (std::size_t i = 0; i < s.pipeline.size(); ++i) {
     const Where stage = (at / "pipeline")[i];

@@ -90,4 +90,12 @@ inline Vec3 tool_position(const ChainArmModel& m, ChainWorkspace& ws, const VecN
 }
 inline Vec3 tool_position(const RobotModel& m, Workspace&, const Vec6& q) { return tool_position(m, q); }
 
+/// The switching acceleration at which a term alone saturates a joint at q: min_i tau_max_i / M_ii(q)
+/// [rad/s^2], and the joint (0-based) where it does (the reason of SMC gains' upper bounds).
+struct Authority {
+  double acceleration = 0;
+  int joint = 0;
+};
+Authority switching_authority(const ChainArmModel& model, const VecN& q);
+
 }  // namespace smctune

@@ -53,11 +53,16 @@ struct GainSpec {
   /// The upper bound's reason is the control period (K dt = 1, omega_n = 1/dt): it is stated for
   /// kBoundsPeriod and scales as (kBoundsPeriod / period)^period_power for another period; 0: none.
   int period_power = 0;
+  /// The upper bound's reason is the arm's authority, the switching acceleration at which the term
+  /// alone saturates a joint (min_i tau_max_i / M_ii(q0)): a UR5 fact for the stated bound, derived
+  /// from the arm itself for a URDF arm's job (ArmAuthority, gains_space.hpp).
+  bool authority_bound = false;
 
   GainSpec joint_wise() const { return with([](GainSpec& g) { g.per_joint = true; }); }
   GainSpec tuned_by_default() const { return with([](GainSpec& g) { g.tuned = true; }); }
   GainSpec odd() const { return with([](GainSpec& g) { g.odd_ratio = true; }); }
   GainSpec scales_with_period(int power) const { return with([=](GainSpec& g) { g.period_power = power; }); }
+  GainSpec bounded_by_authority() const { return with([](GainSpec& g) { g.authority_bound = true; }); }
   /// Default bounds on a linear or a log scale, with the reason for each.
   GainSpec linear_bounds(double lo, double hi, const char* why_lo, const char* why_hi) const { return bounds(lo, hi, false, why_lo, why_hi); }
   GainSpec log_bounds(double lo, double hi, const char* why_lo, const char* why_hi) const { return bounds(lo, hi, true, why_lo, why_hi); }

@@ -30,6 +30,7 @@ inline GainSpec switching_gain(const char* key, double standard, const char* mea
   return gain_spec(key, standard, GainDomain::positive, meaning)
       .joint_wise()
       .log_bounds(1e-3, 200, kNegligibleK2, kSaturatingK2)
+      .bounded_by_authority()
       .tuned_by_default();
 }
 

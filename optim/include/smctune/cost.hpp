@@ -10,6 +10,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/gains_space.hpp"
 #include "smctune/names.hpp"
 #include "smctune/simulate.hpp"
 
@@ -75,9 +76,14 @@ struct ScenarioSpec {
 /// The longest control period (reference.dt) of resolved scenarios [s]: the period the default
 /// gain bounds follow (default_parameters); kBoundsPeriod for none. Unresolved ones are loaded from `c`.
 double slowest_period(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c = shipped_catalogue());
-/// The joints of the scenarios' arm (6 for a DH set, the URDF arm's otherwise); scenarios on arms
-/// of different joint counts are an InputError at `at` (the scenario list).
-int scenario_joints(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c, const Where& at);
+/// The arm of a job's scenarios: its joints (6 for a DH set, the URDF arm's otherwise) and, for a
+/// URDF arm, its authority at the first scenario's start (gains_space.hpp). Scenarios on arms of
+/// different joint counts are an InputError at `at` (the scenario list).
+struct ScenarioArm {
+  int joints = kDof;
+  std::optional<ArmAuthority> authority;
+};
+ScenarioArm scenario_arm(const std::vector<ScenarioSpec>& scenarios, const Catalogue& c, const Where& at);
 /// A scenario list as a field (fields.hpp): plain entries and {"sample": {...}} blocks, expanded in
 /// place when read (each entry validated); written with each block once, where its scenarios stand.
 template <class List>

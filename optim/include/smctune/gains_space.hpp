@@ -9,6 +9,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "smctune/arm.hpp"
 #include "smctune/law.hpp"
 #include "smctune/space.hpp"
 
@@ -45,10 +46,20 @@ class GainsSpace {
   int joints_ = kDof;
 };
 
+/// A job's arm when it is a URDF arm: the upper bounds the law states for the UR5's authority
+/// (GainSpec::authority_bound: 200 rad/s^2, the UR5's joint 2 saturating at 180) follow the arm's
+/// own, computed at its first scenario's start (switching_authority, arm.hpp).
+struct ArmAuthority {
+  std::string arm;  ///< the arm's name (reasons)
+  Authority authority;
+};
+
 /// The law's gains in descriptor order with their default bounds, scales and reasons, for a loop
 /// whose control period is `period` [s] (the slowest of a job's scenarios): upper bounds whose
-/// reason is the period (GainSpec::period_power) follow it.
-std::vector<Parameter> default_parameters(const LawDescriptor& law, double period = kBoundsPeriod);
+/// reason is the period (GainSpec::period_power) follow it, and with `arm` those whose reason is
+/// the arm's authority follow the arm's.
+std::vector<Parameter> default_parameters(const LawDescriptor& law, double period = kBoundsPeriod,
+                                          const ArmAuthority* arm = nullptr);
 /// Default space: every gain the descriptor tunes by default, shared by all joints unless listed in
 /// `per_joint`; base gains are the law's defaults.
 GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::string>& per_joint = {});
@@ -81,9 +92,9 @@ struct SpaceSpec {
 };
 /// The space `spec` names for `base`'s law, the gains not tuned and the start taken from `base`, at
 /// a control period of `period` (default_parameters). Every check names its field below `at`.
-/// `joints`: the arm's (the scenarios' joint count).
+/// `joints`: the arm's (the scenarios' joint count); `arm`: a URDF arm's authority (default_parameters).
 GainsSpace resolve_space(const SpaceSpec& spec, const Gains& base, const Where& at, double period = kBoundsPeriod,
-                         int joints = kDof);
+                         int joints = kDof, const ArmAuthority* arm = nullptr);
 /// read_fields then resolve_space.
 GainsSpace gains_space_from_json(const nlohmann::json& node, const Gains& base, const Where& at,
                                  double period = kBoundsPeriod, int joints = kDof);
