@@ -248,6 +248,7 @@ int run_simulate(const SimulateArgs& args) {
           ? paper_gains(find_law(args.controller, Where("smctune simulate", "--controller")))
           : load_gains(args.gains_file);
   const PreparedExperiment px = prepare(args.experiment);
+  if (!args.gains_file.empty()) gains.check_joints(px.joints(), Where(args.gains_file));
   const std::string stem = (fs::path(args.out_dir) / (px.experiment.name + "_" + gains.name())).string();
   const FolderLock lock(args.out_dir);
   check_output_path(stem + ".json");
@@ -271,13 +272,14 @@ int run_simulate(const SimulateArgs& args) {
 namespace {
 
 /// Every law, in the registry's order, with its default gains unless a file of `files` replaces
-/// them (one file per law at most).
-std::vector<Gains> compare_gains(const std::vector<std::string>& files) {
+/// them (one file per law at most); each file's gains must fit every experiment's arm.
+std::vector<Gains> compare_gains(const std::vector<std::string>& files, const std::vector<PreparedExperiment>& experiments) {
   std::vector<Gains> gains;
   for (const LawDescriptor* law : laws()) gains.push_back(paper_gains(*law));
   std::vector<std::string> gains_source(gains.size());
   for (const std::string& f : files) {
     const Gains g = load_gains(f);
+    for (const PreparedExperiment& px : experiments) g.check_joints(px.joints(), Where(f));
     for (std::size_t k = 0; k < gains.size(); ++k) {
       if (&gains[k].law() != &g.law()) continue;
       if (!gains_source[k].empty())
@@ -380,8 +382,8 @@ std::string compare_figures(const fs::path& dir, const std::vector<PreparedExper
 }  // namespace
 
 int run_compare(const CompareArgs& args) {
-  const std::vector<Gains> gains = compare_gains(args.gains_files);
   const std::vector<PreparedExperiment> experiments = compare_experiments(args.experiments);
+  const std::vector<Gains> gains = compare_gains(args.gains_files, experiments);
   const fs::path dir(args.out_dir);
   const FolderLock lock(args.out_dir);
 

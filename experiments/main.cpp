@@ -313,7 +313,7 @@ int main(int argc, char** argv) {
   smctune::cli::MpiSession mpi(argc, argv);
 #endif
   smctune::set_local_stop(&smctune::cli::stop_requested());
-  CLI::App app{"smctune: tune sliding-mode controllers of the UR5 arm", "smctune"};
+  CLI::App app{"smctune: tune sliding-mode controllers of robot arms (the paper's UR5, the other UR arms, any serial arm from URDF)", "smctune"};
   bool show_version = false;
   app.add_flag("--version", show_version, "print the version and exit");
   app.require_subcommand(0, 1);

@@ -159,6 +159,7 @@ int run_robustness(const RobustnessArgs& args) {
 
   const auto t0 = std::chrono::steady_clock::now();
   const ScenarioSet scenarios(set.scenarios, set.weights, Aggregation::mean, set.source, threads);
+  for (std::size_t k = 0; k < gains.gains.size(); ++k) gains.gains[k].check_joints(scenarios.joints(), Where(args.gains_files[k]));
   if (RankGroup* group = rank_group()) group->barrier();  // the batch's time, not the ranks' setup skew
   const auto t1 = std::chrono::steady_clock::now();
   const std::vector<CostBreakdown> costs = scenarios.evaluate(gains.gains);  // every (gains, scenario) run at once

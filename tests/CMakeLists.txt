@@ -81,6 +81,14 @@ smctune_cli_test(SimulateRunsTheUr10Circle 0
 smctune_cli_test(SimulateRunsAnEseriesExperimentWithItsLoop 0
   CMD simulate -e circle-uniform-ur-e-series -c ctc -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_e_series
   ERR "circle-uniform-ur-e-series with ctc: completed")
+smctune_cli_test(SimulateRunsThePandaUnderTheFciLoop 0
+  CMD simulate -e panda-circle-disturbed-fci -c smc-ierl -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_panda
+  ERR "panda-circle-disturbed-fci with smc-ierl: completed")
+smctune_cli_test(SimulateRefusesGainsOfAnotherArmsJointCount 2
+  CMD simulate -e panda-circle-uniform -g ${CMAKE_CURRENT_SOURCE_DIR}/urdf/six-joint-gains.json -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_panda6
+  ERR "six-joint-gains.json: gains.K1: has 6 values, the arm has 7 joints")
+smctune_cli_test(LawsSaysWhichBoundsAreTheUr5sAuthority 0 CMD laws
+  OUT "the UR5's authority: on a URDF arm a job derives the bound from the arm's own limits")
 smctune_cli_test(AblationRunsEveryLawAndStep 0
   CMD ablation --duration 0.5 --no-figures -o ${CMAKE_CURRENT_BINARY_DIR}/cli_ablation
   OUT "paper +smc-ierl +all +[0-4] ")

@@ -197,6 +197,9 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
     const Where where = Where(at.file() + " (" + s.label() + ")").within(catalogue(at));
     scenarios_.push_back(std::make_unique<Prepared>(s.label(), std::move(e), where, built));
     if (!built) reference_of.emplace(key, scenarios_.size() - 1);
+    if (const int n = scenarios_.back()->px.joints(); n != scenarios_.front()->px.joints())
+      throw InputError(at.file() + ": " + scenario + ": an arm of " + std::to_string(n) + " joints, scenario 0's has " +
+                       std::to_string(scenarios_.front()->px.joints()) + " (one arm per scenario set)");
   }
 }
 
@@ -276,6 +279,8 @@ std::size_t unpack(ScenarioCost& c, const std::vector<double>& in, std::size_t a
 }
 
 }  // namespace
+
+int ScenarioSet::joints() const { return scenarios_.empty() ? kDof : scenarios_.front()->px.joints(); }
 
 std::vector<CostBreakdown> ScenarioSet::evaluate(const std::vector<Gains>& candidates) const {
   const int m = static_cast<int>(scenarios_.size());

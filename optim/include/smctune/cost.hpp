@@ -233,6 +233,7 @@ class ScenarioSet {
 
   std::size_t size() const;
   int threads() const { return threads_; }
+  int joints() const;  ///< the scenarios' arm's joints (one arm per set: scenario_arm)
   CostBreakdown evaluate(const Gains& gains) const;
   /// Several candidates at once: every (candidate, scenario) run is one task of one parallel loop,
   /// so a batch keeps every core busy whatever the number of scenarios; the results, reduced in
