@@ -214,6 +214,43 @@ TEST(ArmLoop, ThePandaOnMujocoRunsAsOnOurEngine) {
   }
 }
 
+TEST(ArmLoop, EveryShippedUrdfExperimentHasItsWholeReference) {
+  // the full runs' references (issue #20: the IK before the filter within 1e-9 m and rad of the path
+  // at every sample, joint limits kept, no step the speed limits forbid); make_reference itself
+  // checks the filtered reference against the URDF's position and velocity limits
+  int count = 0;
+  for (const std::string& name : shipped_catalogue().names(DataKind::experiment)) {
+    const Experiment e = load_experiment(name);
+    if (!e.plant.is_urdf()) continue;
+    const PreparedExperiment px(e, name);
+    EXPECT_EQ(px.reference.size(), static_cast<std::size_t>(std::llround(e.reference.duration / e.reference.dt)) + 1) << name;
+    ChainWorkspace ws;
+    const Mat3 R0 = tool_pose(px.chain_controller_model->chain(), ws, e.reference.q_start).linear();
+    double position = 0, orientation = 0;
+    for (std::size_t k = 0; k < px.reference.size(); ++k) {
+      const Pose T = tool_pose(px.chain_controller_model->chain(), ws, VecN(px.reference.q_ik[k]));
+      position = std::max(position, (T.translation() - px.reference.p_path[k]).norm());
+      orientation = std::max(orientation, Eigen::AngleAxisd(Mat3(T.linear().transpose() * R0)).angle());
+    }
+    // no step between samples faster than the joint's speed limit, but where the path itself jumps:
+    // the noisy square's corners (its noise moves along each edge's normal)
+    double share = 0;
+    const ChainLimits& L = px.chain_controller_model->robot().limits;
+    for (std::size_t k = 1; k < px.reference.size(); ++k)
+      share = std::max(share, ((px.reference.q_ik[k] - px.reference.q_ik[k - 1]).cwiseAbs().array() /
+                               (L.velocity.array() * e.reference.dt)).maxCoeff());
+    std::printf("  %-28s IK: position %.1e m, orientation %.1e rad, largest step %.2f x the speed limit\n",
+                name.c_str(), position, orientation, share);
+    EXPECT_LE(position, 1e-9) << name;
+    EXPECT_LE(orientation, 1e-9) << name;
+    if (e.reference.path.shape != PathShape::square || e.reference.path.noise_amplitude == 0) {
+      EXPECT_LE(share, 1.0) << name;
+    }
+    ++count;
+  }
+  EXPECT_GE(count, 7);
+}
+
 TEST(ArmLoop, EveryLawRunsEveryPandaExperiment) {
   for (const char* name : {"panda-circle-uniform", "panda-circle-disturbed", "panda-circle-nonuniform",
                            "panda-square-nonuniform"}) {

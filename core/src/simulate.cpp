@@ -56,10 +56,6 @@ VecN PreparedExperiment::torque_limit() const {
   return is_urdf() ? chain_controller_model->torque_limit() : VecN(controller_model->params().torque_limit);
 }
 
-const std::string& PreparedExperiment::controller_model_name() const {
-  return is_urdf() ? chain_controller_model->name() : controller_model->name();
-}
-
 // ---- disturbance ------------------------------------------------------------------------------
 
 Disturbance::Disturbance(const DisturbanceSpec& spec) : spec_(spec), rng_(spec.seed) {}

@@ -32,7 +32,6 @@ struct UrdfSet {
     a.required("urdf", s.urdf);
   }
   UrdfRobot parse() const;  ///< parse_urdf of the text, `name` as the file of messages
-  bool operator==(const UrdfSet& o) const { return name == o.name && urdf == o.urdf; }
 };
 
 /// A parameter set as a field: a shipped name or file (resolved when read: a DH set, or a URDF arm

@@ -60,8 +60,6 @@ struct PreparedExperiment {
   int joints() const { return static_cast<int>(initial_error.size()); }
   /// The controller model's torque limits, one per joint [N m].
   VecN torque_limit() const;
-  /// The name of the controller's model (the parameter set or the URDF robot).
-  const std::string& controller_model_name() const;
 };
 
 /// Runs one closed loop. `trace` receives the samples (cleared first); the run allocates nothing
