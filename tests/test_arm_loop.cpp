@@ -18,6 +18,7 @@
 #include <kdl_parser/kdl_parser.hpp>
 #include <nlohmann/json.hpp>
 
+#include "dh_robot.hpp"
 #include "kdl_urdf.hpp"
 #include "smctune/catalogue.hpp"
 #include "smctune/chain.hpp"
@@ -37,25 +38,11 @@ Experiment shortened(const std::string& name, double duration) {
   return e;
 }
 
-/// The UR5 of `px` (a DH experiment) as a URDF arm would be: chain_from_dh with the set's limits.
-UrdfRobot ur5_as_chain(const RobotParams& p) {
-  UrdfRobot r;
-  r.name = p.name;
-  r.chain = chain_from_dh(p);
-  r.limits.position_min = p.position_min;
-  r.limits.position_max = p.position_max;
-  r.limits.velocity = p.velocity_limit;
-  r.limits.effort = p.torque_limit;
-  r.friction.viscous = VecN::Zero(kDof);
-  r.friction.coulomb = VecN::Zero(kDof);
-  return r;
-}
-
 /// The same prepared experiment with its models swapped for their generic-kernel twins (the
 /// reference samples, built by the UR closed form, are kept: both loops track the same ones).
 PreparedExperiment on_generic_kernels(PreparedExperiment px) {
-  px.chain_plant.emplace(ur5_as_chain(px.plant->params()));
-  px.chain_controller_model.emplace(ur5_as_chain(px.controller_model->params()));
+  px.chain_plant.emplace(dh_robot(px.plant->params()));
+  px.chain_controller_model.emplace(dh_robot(px.controller_model->params()));
   px.plant.reset();
   px.controller_model.reset();
   return px;

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "dh_robot.hpp"
 #include "smctune/catalogue.hpp"
 #include "smctune/chain.hpp"
 #include "smctune/mjcf_chain.hpp"
@@ -42,23 +43,8 @@ double uniform(std::mt19937_64& rng, double lo, double hi) { return lo + (hi - l
 
 // ---- the arms ----------------------------------------------------------------------------------
 
-/// The paper's UR5 as a UrdfRobot: chain_from_dh, with the set's limits and friction beside it
-/// (a Chain holds neither).
-UrdfRobot ur5_paper() {
-  const RobotParams p = resolve_robot_params("paper");
-  UrdfRobot r;
-  r.name = p.name;
-  r.chain = chain_from_dh(p);
-  r.limits.position_min = p.position_min;
-  r.limits.position_max = p.position_max;
-  r.limits.velocity = p.velocity_limit;
-  r.limits.effort = p.torque_limit;
-  r.friction.viscous = p.friction.viscous;
-  r.friction.coulomb = p.friction.coulomb;
-  r.base = "base";
-  r.tip = r.tool = r.chain.joints.back().link;
-  return r;
-}
+/// The paper's UR5 as a UrdfRobot (dh_robot.hpp).
+UrdfRobot ur5_paper() { return dh_robot(resolve_robot_params("paper")); }
 
 struct Arm {
   std::string label;
