@@ -126,6 +126,30 @@ TEST(InnerLoop, ARealLoopRunAllocatesNothingPerPeriod) {
   EXPECT_EQ(n1, n2) << "1000 more periods, " << n2 - n1 << " more allocations";
 }
 
+TEST(InnerLoop, AUrdfArmsRunAllocatesNothingPerPeriod) {
+  // the Panda on the generic kernels (VecN, fixed capacity), every law, under the FCI loop (sensor,
+  // transport, rate limit, actuator lag): 2 s and 3 s runs allocate alike
+  for (const LawDescriptor* law : laws()) {
+    auto prepared = [](double duration) {
+      Experiment e = load_experiment("panda-circle-uniform-fci");
+      e.reference.duration = duration;
+      e.sim.metrics.steady_after = 0;  // as above
+      return std::make_unique<PreparedExperiment>(e, "test");
+    };
+    const auto one = prepared(2.0), two = prepared(3.0);
+    const Gains gains = paper_gains(*law);
+    Trace trace;
+    simulate(*two, gains, trace);
+    auto count = [&](const PreparedExperiment& px) {
+      const long before = g_allocations.load();
+      EXPECT_EQ(simulate(px, gains, trace).status, RunStatus::completed) << law->name;
+      return g_allocations.load() - before;
+    };
+    const long n1 = count(*one), n2 = count(*two);
+    EXPECT_EQ(n1, n2) << law->name << ": 1000 more periods, " << n2 - n1 << " more allocations";
+  }
+}
+
 // The MuJoCo plant: MuJoCo's own allocations (mju_malloc, counted through its hook) and ours, per
 // period none; a closed-loop run on MuJoCo allocates as much for 1 s as for 2 s.
 namespace {
