@@ -175,18 +175,17 @@ void ur_rnea(benchmark::State& st) {
   const States& s = fx->states.at(6);
   cycle(st, [&](unsigned k) { benchmark::DoNotOptimize(inverse_dynamics(fx->ur, fx->uws, s.q6[k], s.dq6[k], s.qdd6[k])); });
 }
-void kdl_fd(benchmark::State& st) {
-  const States& s = fx->states.at(6);
-  kdl::KdlArm& a = fx->arm;
+/// KDL's forward dynamics and RNEA on an arm `a` (the UR5's KdlArm or the Panda's), states of `s`.
+template <class A>
+void kdl_fd(benchmark::State& st, A& a, const States& s) {
   cycle(st, [&](unsigned k) {
     a.fd.CartToJnt(s.kq[k], s.kdq[k], s.ktau[k], a.no_wrench, a.qdd);
     benchmark::DoNotOptimize(&a.qdd);
     benchmark::ClobberMemory();
   });
 }
-void kdl_rnea(benchmark::State& st) {
-  const States& s = fx->states.at(6);
-  kdl::KdlArm& a = fx->arm;
+template <class A>
+void kdl_rnea(benchmark::State& st, A& a, const States& s) {
   cycle(st, [&](unsigned k) {
     a.id.CartToJnt(s.kq[k], s.kdq[k], s.kqdd[k], a.no_wrench, a.tau);
     benchmark::DoNotOptimize(&a.tau);
@@ -205,25 +204,6 @@ void panda_rnea(benchmark::State& st) {
   ChainWorkspace ws;
   cycle(st, [&](unsigned k) { benchmark::DoNotOptimize(inverse_dynamics(fx->panda.model, ws, s.q[k], s.dq[k], s.qdd[k])); });
 }
-void panda_kdl_fd(benchmark::State& st) {
-  const States& s = fx->states.at(7);
-  Panda& p = fx->panda;
-  cycle(st, [&](unsigned k) {
-    p.fd.CartToJnt(s.kq[k], s.kdq[k], s.ktau[k], p.no_wrench, p.qdd);
-    benchmark::DoNotOptimize(&p.qdd);
-    benchmark::ClobberMemory();
-  });
-}
-void panda_kdl_rnea(benchmark::State& st) {
-  const States& s = fx->states.at(7);
-  Panda& p = fx->panda;
-  cycle(st, [&](unsigned k) {
-    p.id.CartToJnt(s.kq[k], s.kdq[k], s.kqdd[k], p.no_wrench, p.tau);
-    benchmark::DoNotOptimize(&p.tau);
-    benchmark::ClobberMemory();
-  });
-}
-
 // ---- the generic kernel ------------------------------------------------------------------------
 void chain_fd(benchmark::State& st, const std::string& chain, int n) {
   const ChainModel& m = fx->chains.at(chain);
@@ -277,12 +257,12 @@ int main(int argc, char** argv) {
                                    [f = generic[i], name, n](benchmark::State& st) { f(st, name, n); });
     }
   }
-  benchmark::RegisterBenchmark("FD/ur5_KDL_ChainFdSolver_RNE", kdl_fd);
-  benchmark::RegisterBenchmark("RNEA/ur5_KDL_ChainIdSolver_RNE", kdl_rnea);
+  benchmark::RegisterBenchmark("FD/ur5_KDL_ChainFdSolver_RNE", [](benchmark::State& st) { kdl_fd(st, fx->arm, fx->states.at(6)); });
+  benchmark::RegisterBenchmark("RNEA/ur5_KDL_ChainIdSolver_RNE", [](benchmark::State& st) { kdl_rnea(st, fx->arm, fx->states.at(6)); });
   benchmark::RegisterBenchmark("FD/panda_chain", panda_fd);
   benchmark::RegisterBenchmark("RNEA/panda_chain", panda_rnea);
-  benchmark::RegisterBenchmark("FD/panda_KDL_ChainFdSolver_RNE", panda_kdl_fd);
-  benchmark::RegisterBenchmark("RNEA/panda_KDL_ChainIdSolver_RNE", panda_kdl_rnea);
+  benchmark::RegisterBenchmark("FD/panda_KDL_ChainFdSolver_RNE", [](benchmark::State& st) { kdl_fd(st, fx->panda, fx->states.at(7)); });
+  benchmark::RegisterBenchmark("RNEA/panda_KDL_ChainIdSolver_RNE", [](benchmark::State& st) { kdl_rnea(st, fx->panda, fx->states.at(7)); });
 
   CollectingReporter reporter(isatty(STDOUT_FILENO) ? benchmark::ConsoleReporter::OO_Color
                                                     : benchmark::ConsoleReporter::OO_None);
