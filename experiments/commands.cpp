@@ -177,11 +177,32 @@ json urdf_joints(const UrdfRobot& arm) {
   return joints;
 }
 
+/// `model --mjcf`: the MJCF of `robot` (a DH set's RobotParams or a URDF arm), compiled by MuJoCo's
+/// own compiler before it is written, so a file MuJoCo rejects is not written; recorded in `out`.
+template <class Robot>
+void write_mjcf(const ModelArgs& args, const Robot& robot, json& out) {
+  if (args.mjcf.empty()) return;
+  MujocoOptions options;
+  options.integrator = mujoco_integrator_from_string(args.mjcf_integrator, Where("smctune model", "--mjcf-integrator"));
+  options.timestep = args.mjcf_timestep;
+  Where("smctune model", "--mjcf-timestep").check_range(options.timestep, 0, 1, true);
+  check_output_path(args.mjcf);
+  const MujocoModel compiled(robot, options, Where(args.params, "parameter set"));
+  write_file_atomic(args.mjcf, compiled.mjcf());
+  out["mjcf"] = args.mjcf;
+}
+
+/// Prints `model`'s document, then says where the MJCF went.
+int print_model(const ModelArgs& args, const json& out) {
+  std::cout << dump_json(out, "model") << '\n';
+  if (!args.mjcf.empty())
+    std::fprintf(stderr, "smctune: wrote %s (MuJoCo %s compiles it)\n", args.mjcf.c_str(), mujoco_version().c_str());
+  return 0;
+}
+
 /// `model` for a URDF arm (docs/URDF.md), through the chain kernels: q defaults to every joint at
 /// 0, or the middle of its range where 0 is outside it.
 int run_model_urdf(const ModelArgs& args, const std::string& file) {
-  if (!args.mjcf.empty())
-    throw InputError("--mjcf: writes the MJCF of DH parameter sets only (got the URDF arm " + file + ")");
   const UrdfRobot arm = load_urdf(file);
   const ChainModel model(arm.chain);
   const int n = model.dof();
@@ -202,8 +223,8 @@ int run_model_urdf(const ModelArgs& args, const std::string& file) {
     out["dq"] = vec_json(dq);
     out["coriolis_torque"] = vec_json(coriolis_torque(model, ws, q, dq));
   }
-  std::cout << dump_json(out, "model") << '\n';
-  return 0;
+  write_mjcf(args, arm, out);
+  return print_model(args, out);
 }
 
 int run_model(const ModelArgs& args) {
@@ -224,22 +245,8 @@ int run_model(const ModelArgs& args) {
     out["dq"] = vec_json(dq);
     out["coriolis_torque"] = vec_json(coriolis_torque(model, ws, q, dq));
   }
-  if (!args.mjcf.empty()) {
-    MujocoOptions options;
-    options.integrator = mujoco_integrator_from_string(args.mjcf_integrator, Where("smctune model", "--mjcf-integrator"));
-    options.timestep = args.mjcf_timestep;
-    Where("smctune model", "--mjcf-timestep").check_range(options.timestep, 0, 1, true);
-    check_output_path(args.mjcf);
-    // compiled by MuJoCo's own compiler before it is written: a file MuJoCo rejects is not written
-    const MujocoModel compiled(model.params(), options, Where(args.params, "parameter set"));
-    write_file_atomic(args.mjcf, compiled.mjcf());
-    out["mjcf"] = args.mjcf;
-  }
-  std::cout << dump_json(out, "model") << '\n';
-  if (!args.mjcf.empty())
-    std::fprintf(stderr, "smctune: wrote %s (MuJoCo %s compiles it)\n", args.mjcf.c_str(),
-                 mujoco_version().c_str());
-  return 0;
+  write_mjcf(args, model.params(), out);
+  return print_model(args, out);
 }
 
 int run_simulate(const SimulateArgs& args) {

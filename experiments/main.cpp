@@ -123,7 +123,8 @@ void declare_model(CLI::App& cmd, ModelArgs& a) {
                  "(default: the paper's initial configuration; a URDF arm: 0, or the middle of a range without 0)");
   cmd.add_option("--dq", a.dq, "joint velocities [rad/s], one per joint, comma-separated, in [-1000, 1000]; adds C(q,dq)dq");
   cmd.add_option("--mjcf", a.mjcf,
-                 "also write the parameter set as MuJoCo MJCF to this file (compiled by MuJoCo first; docs/MODEL.md)");
+                 "also write the parameter set or URDF arm as MuJoCo MJCF to this file, torque motors (compiled by "
+                 "MuJoCo first; docs/MODEL.md, docs/CHAIN.md)");
   cmd.add_option("--mjcf-integrator", a.mjcf_integrator,
                  "the MJCF's <option integrator>: " + enum_list(smctune::MujocoIntegrator{}))
       ->capture_default_str();

@@ -61,7 +61,6 @@ smctune_cli_test(ModelRejectsAnUnknownParameterSet 2 CMD model --params ur55 ERR
 smctune_cli_test(ModelReadsAShippedUrdfArm 0 CMD model --params panda --dq 0,0,0,0,0,0,1
   OUT "\"name\": \"panda_joint7\".*\"coriolis_torque\".*\"mass_matrix\"")
 smctune_cli_test(ModelTakesOneJointValuePerUrdfJoint 2 CMD model --params panda --q 0,0,0,0,0,0 ERR "--q: expected 7 comma-separated values, got 6")
-smctune_cli_test(ModelWritesNoMjcfOfAUrdfArm 2 CMD model --params panda --mjcf x.xml ERR "--mjcf: writes the MJCF of DH parameter sets only")
 smctune_cli_test(SimulateRefusesAUrdfPlantWithADhControllerModel 2 CMD simulate -e ${CMAKE_CURRENT_SOURCE_DIR}/urdf/panda-plant.json
   ERR "panda-plant.json: controller_model.params: must be a URDF arm, as the plant is \\(got \"paper\"\\)")
 smctune_cli_test(ModelRejectsAMissingParameterFile 2 CMD model --params /no/such.json ERR "/no/such.json: cannot open")
@@ -113,6 +112,7 @@ smctune_cli_test(ShowRejectsAFileThatIsNoResult 2 CMD show ${fixtures}/fixture-t
 smctune_cli_test(FixtureResultsOf1f702adStillVerifyPick 0 CMD verify ${fixtures}/fixture-pareto.pick.json OUT "reproduces")
 
 smctune_test(test_trajectory test_trajectory.cpp)
+smctune_test(test_joint_reference test_joint_reference.cpp)
 smctune_test(test_trig test_trig.cpp)
 smctune_test(test_control test_control.cpp)
 smctune_test(test_simulate test_simulate.cpp)

@@ -13,8 +13,9 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 expect_timeout=120
 source "$lib_dir/cli_lib.sh"
 
-# the MJCF of both shipped sets, compiled by MuJoCo's own command-line compiler
-for set in paper ur-official; do
+# the MJCF of two shipped DH sets and of the shipped URDF arms, compiled by MuJoCo's own
+# command-line compiler
+for set in paper ur-official panda iiwa14 gen3; do
   expect 0 "wrote $set.xml" -- "$bin" model --params $set --mjcf $set.xml --mjcf-integrator implicit
   grep -q '<site name="tool"' $set.xml || fail "$set.xml has no tool site"
   grep -q 'integrator="implicit"' $set.xml || fail "$set.xml: integrator not written"

@@ -208,7 +208,7 @@ TEST(ArmLoop, EveryShippedUrdfExperimentHasItsWholeReference) {
   int count = 0;
   for (const std::string& name : shipped_catalogue().names(DataKind::experiment)) {
     const Experiment e = load_experiment(name);
-    if (!e.plant.is_urdf()) continue;
+    if (!e.plant.is_urdf() || e.reference.joint_space) continue;  // joint-space: test_joint_reference.cpp
     const PreparedExperiment px(e, name);
     EXPECT_EQ(px.reference.size(), static_cast<std::size_t>(std::llround(e.reference.duration / e.reference.dt)) + 1) << name;
     ChainWorkspace ws;
@@ -292,6 +292,10 @@ TEST(ArmLoop, AUrdfExperimentIsRecordedInlineAndReadsBackWithoutDataFiles) {
   const Catalogue none("/nonexistent");
   const Experiment back = experiment_from_json(doc, Where("recorded.json").within(none));
   EXPECT_EQ(to_json(back), doc);
+  // the URDF was parsed once, when read, and copies share the arm
+  ASSERT_TRUE(back.plant.urdf->parsed && back.controller_model.urdf->parsed);
+  EXPECT_EQ(Experiment(back).plant.urdf->parsed, back.plant.urdf->parsed);
+  EXPECT_EQ(back.plant.urdf->parsed->chain.dof(), 7);
   // the same bits from the recorded experiment
   Trace a, b;
   simulate(PreparedExperiment(shortened("panda-circle-uniform", 0.2), "a"), paper_gains("smc-ierl"), a);

@@ -328,6 +328,12 @@ TEST(Loader, ANonUrDhTableAsAnExperimentsModelNamesTheFileFieldAndParameterSet) 
   plant_only["metrics"]["steady_after"] = 0.01;
   const Experiment e = experiment_from_json(plant_only, "plant.json");
   EXPECT_NO_THROW(PreparedExperiment(e, "plant.json"));
+  // a joint-space reference needs no inverse kinematics: the same table runs as the controller's model
+  json joint_space = read_json_file(data_dir() + "/experiments/joint-sinusoid.json");
+  joint_space["controller_model"] = {{"params", path}};
+  joint_space["reference"]["duration"] = 0.05;
+  joint_space["metrics"]["steady_after"] = 0.01;
+  EXPECT_NO_THROW(PreparedExperiment(experiment_from_json(joint_space, "joint.json"), "joint.json"));
   std::filesystem::remove(path);
 }
 

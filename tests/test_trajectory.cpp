@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "error_of.hpp"
 #include "smctune/experiment.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/fields.hpp"
@@ -35,16 +36,6 @@ ReferenceSpec paper_spec() {
   return s;
 }
 
-/// The message of the InputError `f` throws ("" and a test failure if it throws none).
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
 
 bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;

@@ -17,7 +17,9 @@ using nlohmann::json;
 
 // ---- model variations -------------------------------------------------------------------------
 
-UrdfRobot UrdfSet::parse() const { return parse_urdf(urdf, Where(name)); }
+void UrdfSet::parse() { parsed = std::make_shared<const UrdfRobot>(parse_urdf(urdf, Where(name))); }
+
+UrdfRobot UrdfSet::robot() const { return parsed ? *parsed : parse_urdf(urdf, Where(name)); }
 
 RobotParams ModelSpec::resolve(const Where& at) const {
   (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);
@@ -48,7 +50,7 @@ UrdfRobot ModelSpec::resolve_urdf(const Where& at) const {
   if (!urdf) (at / "params").fail("is a DH parameter set, not a URDF arm", "\"" + params + "\"");
   if (payload)
     (at / "payload").fail("applies to DH parameter sets only (a URDF arm carries its payload as a link)", "an object");
-  UrdfRobot robot = urdf->parse();
+  UrdfRobot robot = urdf->robot();
   const int n = robot.chain.dof();
   for (ChainJoint& j : robot.chain.joints) {
     j.inertial.mass *= mass_scale;
@@ -103,7 +105,7 @@ void read_value(const json& v, const Where& at,
     if (const std::string file = catalogue(at).urdf_file(name); !file.empty()) {
       f.params = name;
       try {
-        f.urdf = UrdfSet{name, read_text_file(file)};
+        f.urdf = UrdfSet{name, read_text_file(file), nullptr};
         f.urdf->parse();
       } catch (const InputError& e) {
         at.fail(e.what(), "\"" + name + "\"");
@@ -172,7 +174,7 @@ Experiment experiment_from_json(const json& doc, const Where& at) {
     e.controller_model = model_spec_from_json(json::object(), at / "controller_model", e.controller_model);
   // the initial error a file leaves out is the paper's on the arm's joints
   if (e.plant.urdf && !(doc.is_object() && doc.contains("initial_error")))
-    e.initial_error = default_initial_error(e.plant.urdf->parse().chain.dof());
+    e.initial_error = default_initial_error(e.plant.urdf->robot().chain.dof());
   e.validate(at);
   return e;
 }
@@ -196,10 +198,11 @@ void Experiment::validate(const Where& at) const {
   if (reference.q_start.size() != joints)
     (at / "reference" / "q_start")
         .fail("must have " + std::to_string(joints) + " values, one per joint of the arm", format_values(reference.q_start));
+  if (reference.joint_space) reference.joint_space->check_joints(joints, at / "reference" / "joint_space");
   if (loop) loop->check_joints(joints, at / "loop");
-  // the reference is solved by the UR closed-form inverse kinematics on the controller's model:
-  // say so here, naming the field and the parameter set, not later inside the solver
-  if (!controller_model.is_urdf() && !has_ur_structure(RobotModel(controller_model.resolve(at / "controller_model"))))
+  // a Cartesian reference is solved by the UR closed-form inverse kinematics on the controller's
+  // model: say so here, naming the field and the parameter set, not later inside the solver
+  if (!reference.joint_space && !controller_model.is_urdf() && !has_ur_structure(RobotModel(controller_model.resolve(at / "controller_model"))))
     (at / "controller_model" / "params")
         .fail("the reference's closed-form inverse kinematics needs a UR-type DH table (alpha = "
               "pi/2, 0, 0, pi/2, -pi/2, 0; a1 = a4 = a5 = a6 = 0; d2 = d3 = 0; a2, a3, d6 nonzero), "

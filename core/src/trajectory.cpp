@@ -165,7 +165,76 @@ void check_positive(const Where& at, double v) {
 
 }  // namespace
 
+namespace {
+/// Most waypoints of a joint-space reference: a mistyped file cannot exhaust memory.
+constexpr std::size_t kMaxWaypoints = 100000;
+constexpr double kMaxFrequencyHz = 1e4;
+
+double joint_value(const VecN& v, int j) { return v.size() == 1 ? v[0] : v[j]; }
+
+void check_values(const VecN& v, const Where& at, double lo, double hi) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) at[static_cast<std::size_t>(i)].check_range(v[i], lo, hi);
+}
+}  // namespace
+
+void JointMotionSpec::validate(const Where& at) const {
+  if (kind == JointMotionKind::waypoints) {
+    const Where w = at / "waypoints";
+    if (waypoints.empty()) w.fail("must list at least one waypoint", "[]");
+    if (waypoints.size() > kMaxWaypoints)
+      w.fail("must list at most " + std::to_string(kMaxWaypoints) + " waypoints", std::to_string(waypoints.size()));
+    for (std::size_t i = 0; i < waypoints.size(); ++i) {
+      const JointWaypoint& p = waypoints[i];
+      (w[i] / "t").check_range(p.t, 0, kMaxDuration, true);
+      if (i > 0 && !(p.t > waypoints[i - 1].t))
+        (w[i] / "t").fail("must be later than waypoint " + std::to_string(i - 1) + "'s t = " + num(waypoints[i - 1].t), p.t);
+      if (p.q.size() == 0) (w[i] / "q").fail("must have one value per joint", "[]");
+      check_values(p.q, w[i] / "q", -kMaxJointAngle, kMaxJointAngle);
+    }
+  } else {
+    check_values(amplitude, at / "amplitude", 0, kMaxJointAngle);
+    check_values(frequency_hz, at / "frequency_hz", 0, kMaxFrequencyHz);
+    check_values(phase, at / "phase", -kMaxJointAngle, kMaxJointAngle);
+  }
+}
+
+void JointMotionSpec::check_joints(int joints, const Where& at) const {
+  if (kind == JointMotionKind::waypoints) {
+    for (std::size_t i = 0; i < waypoints.size(); ++i)
+      if (waypoints[i].q.size() != joints)
+        ((at / "waypoints")[i] / "q").fail("has " + std::to_string(waypoints[i].q.size()) + " values, the arm has " +
+                                              std::to_string(joints) + " joints",
+                                          format_values(waypoints[i].q));
+  } else {
+    for_joints(amplitude, joints, at / "amplitude");
+    for_joints(frequency_hz, joints, at / "frequency_hz");
+    for_joints(phase, joints, at / "phase");
+  }
+}
+
+VecN JointMotionSpec::at(double t, const VecN& q_start) const {
+  const int n = static_cast<int>(q_start.size());
+  VecN q = q_start;
+  if (kind == JointMotionKind::sinusoid) {
+    for (int j = 0; j < n; ++j) {
+      const double phi = joint_value(phase, j);
+      q[j] += joint_value(amplitude, j) * (std::sin(2 * kPi * joint_value(frequency_hz, j) * t + phi) - std::sin(phi));
+    }
+    return q;
+  }
+  // the segment [t_a, t_b] holding t: from q_start at 0 to the first waypoint, then waypoint to waypoint
+  const auto next = std::upper_bound(waypoints.begin(), waypoints.end(), t,
+                                     [](double time, const JointWaypoint& p) { return time < p.t; });
+  if (next == waypoints.end()) return waypoints.back().q;
+  const double ta = next == waypoints.begin() ? 0.0 : std::prev(next)->t;
+  const VecN& qa = next == waypoints.begin() ? q_start : std::prev(next)->q;
+  const double s = (t - ta) / (next->t - ta);
+  const double share = blend == WaypointBlend::linear ? s : s * s * s * (10 + s * (-15 + 6 * s));
+  return qa + share * (next->q - qa);
+}
+
 void ReferenceSpec::validate(const Where& at) const {
+  if (joint_space) joint_space->validate(at / "joint_space");
   const Where p = at / "path", f = at / "filter", g = at / "singularity";
   for (std::size_t k = 0; k < 3; ++k) {
     (p / "centre_offset")[k].check_range(path.centre_offset[static_cast<Eigen::Index>(k)], -kMaxLength, kMaxLength);
@@ -312,6 +381,25 @@ Reference sampled_reference(const ReferenceSpec& spec, int joints, const Mat3& o
   return ref;
 }
 
+/// A joint-space reference's signal into q_ik and its tool points into p_path, after the
+/// waypoints are checked against the joints' position ranges.
+template <class Tool>
+void sample_joint_space(Reference& ref, const ReferenceSpec& spec, const VecN& position_min, const VecN& position_max,
+                        const Where& at, Tool&& tool) {
+  const JointMotionSpec& motion = *spec.joint_space;
+  const int n = static_cast<int>(spec.q_start.size());
+  motion.check_joints(n, at);
+  for (std::size_t i = 0; i < motion.waypoints.size(); ++i)
+    for (int j = 0; j < n; ++j)
+      ((at / "waypoints")[i] / "q")[static_cast<std::size_t>(j)]
+          .check_range(motion.waypoints[i].q[j], position_min[j], position_max[j]);
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    ref.t[k] = static_cast<double>(k) * spec.dt;
+    ref.q_ik[k] = motion.at(ref.t[k], spec.q_start);
+    ref.p_path[k] = tool(ref.q_ik[k]);
+  }
+}
+
 /// Joint-space filter, each joint from rest at q_ik[0]; the input is linearly interpolated between
 /// samples (smoother than a hold, and no half-sample delay) and the filter integrated exactly.
 /// Then the limits at every sample, and the tool point tracked, p_d = tool(q).
@@ -335,9 +423,17 @@ Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, con
     (at / "reference" / "q_start")
         .fail("must have " + std::to_string(kDof) + " values, one per joint of " + model.name(), format_values(spec.q_start));
   const std::string where = at.file() + ": " + (at / "reference").path() + ": ";
-  const PathSpec path = scaled_path(spec.path, model, at / "reference" / "path");  // fitted to the arm
+  const RobotParams& P = model.params();
+  const auto tool = [&](const auto& q) { return Vec3(tool_pose(model, Vec6(q)).translation()); };
   const Vec6 q_start = spec.q_start;
   const Pose T0 = tool_pose(model, q_start);
+  if (spec.joint_space) {
+    Reference ref = sampled_reference(spec, kDof, T0.linear());
+    sample_joint_space(ref, spec, P.position_min, P.position_max, at / "reference" / "joint_space", tool);
+    filter_reference<kDof>(ref, spec, P.position_min, P.position_max, P.velocity_limit, where, tool);
+    return ref;
+  }
+  const PathSpec path = scaled_path(spec.path, model, at / "reference" / "path");  // fitted to the arm
   const Vec3 centre = path.centre_from_start ? Vec3(T0.translation() + path.centre_offset)
                                              : path.centre;
   Reference ref = sampled_reference(spec, kDof, path.orientation_from_start ? Mat3(T0.linear()) : path.orientation);
@@ -378,9 +474,7 @@ Reference make_reference(const RobotModel& model, const ReferenceSpec& spec, con
     ref.q_ik[k] = q;
     q_prev = q;
   }
-  const RobotParams& P = model.params();
-  filter_reference<kDof>(ref, spec, P.position_min, P.position_max, P.velocity_limit, where,
-                         [&](const auto& q) { return Vec3(tool_pose(model, Vec6(q)).translation()); });
+  filter_reference<kDof>(ref, spec, P.position_min, P.position_max, P.velocity_limit, where, tool);
   return ref;
 }
 
@@ -391,15 +485,23 @@ Reference make_reference(const ChainArmModel& model, const ReferenceSpec& spec, 
   if (spec.q_start.size() != n)
     (r / "q_start").fail("must have " + std::to_string(n) + " values, one per joint of " + model.name(),
                          format_values(spec.q_start));
+  const std::string where = at.file() + ": " + r.path() + ": ";
+  const ChainLimits& L = model.robot().limits;
+  ChainWorkspace ws;
+  const auto tool = [&](const auto& q) { return tool_position(model, ws, VecN(q)); };
+  const Pose T0 = tool_pose(model.chain(), ws, spec.q_start);
+  if (spec.joint_space) {
+    Reference ref = sampled_reference(spec, n, T0.linear());
+    sample_joint_space(ref, spec, L.position_min, L.position_max, r / "joint_space", tool);
+    filter_reference<Eigen::Dynamic>(ref, spec, L.position_min, L.position_max, L.velocity, where, tool);
+    return ref;
+  }
   if (spec.path.scale_with_reach)
     (r / "path" / "scale_with_reach").fail("applies to UR parameter sets only (give a URDF arm's lengths as they are)", "true");
   if (!spec.path.orientation_from_start)
     (r / "path" / "orientation_from_start")
         .fail("must be true on a URDF arm: its numerical inverse kinematics holds the start orientation", "false");
-  const std::string where = at.file() + ": " + r.path() + ": ";
   const PathSpec& path = spec.path;
-  ChainWorkspace ws;
-  const Pose T0 = tool_pose(model.chain(), ws, spec.q_start);
   const Vec3 centre = path.centre_from_start ? Vec3(T0.translation() + path.centre_offset) : path.centre;
   Reference ref = sampled_reference(spec, n, T0.linear());
   PathNoise noise(path);
@@ -414,9 +516,7 @@ Reference make_reference(const ChainArmModel& model, const ReferenceSpec& spec, 
   ik_options.max_speed_share = std::numeric_limits<double>::infinity();
   const PathIkResult ik = path_ik(model.chain(), model.robot().limits, spec.q_start, ref.p_path, spec.dt, r, ik_options);
   for (std::size_t k = 0; k < ref.size(); ++k) ref.q_ik[k] = ik.q[k];
-  const ChainLimits& L = model.robot().limits;
-  filter_reference<Eigen::Dynamic>(ref, spec, L.position_min, L.position_max, L.velocity, where,
-                                   [&](const auto& q) { return tool_position(model, ws, VecN(q)); });
+  filter_reference<Eigen::Dynamic>(ref, spec, L.position_min, L.position_max, L.velocity, where, tool);
   return ref;
 }
 

@@ -76,7 +76,7 @@ ScenarioArm scenario_arm(const std::vector<ScenarioSpec>& scenarios, const Catal
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     const ScenarioSpec& s = scenarios[i];
     const Experiment e = s.base ? *s.base : load_experiment(s.experiment, c);
-    const int n = e.plant.urdf ? e.plant.urdf->parse().chain.dof() : kDof;
+    const int n = e.plant.urdf ? e.plant.urdf->robot().chain.dof() : kDof;
     if (i > 0 && n != arm.joints)
       at[i].fail("is an arm of " + std::to_string(n) + " joints, the scenarios before it " + std::to_string(arm.joints),
                  "\"" + e.name + "\"");

@@ -160,7 +160,7 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
   out.reserve(static_cast<std::size_t>(s.count));
   const ModelSpec base_plant = s.base.plant ? *s.base.plant : s.base.base->plant;
   // resolved where the experiment or plant was parsed: a DH set, or a URDF arm
-  const int joints = base_plant.urdf ? base_plant.urdf->parse().chain.dof() : kDof;
+  const int joints = base_plant.urdf ? base_plant.urdf->robot().chain.dof() : kDof;
   if (base_plant.urdf && (s.payload_mass || s.payload_com || s.viscous_friction || s.coulomb_friction))
     (at / (s.payload_mass || s.payload_com ? "payload_mass" : "viscous_friction"))
         .fail("applies to DH parameter sets only (the base plant is the URDF arm " + base_plant.urdf->name + ")",

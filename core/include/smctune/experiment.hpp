@@ -3,6 +3,7 @@
 // controller's model, the disturbance, the initial error, the integrator and metric options), and
 // its JSON form (data/experiments/, docs/SIMULATION.md). simulate.hpp runs one.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -21,17 +22,23 @@ class Where;
 /// A model of the arm derived from a shipped or file parameter set (the plant may differ from the
 /// controller's model: another set, a payload, armature, scaled masses).
 /// A URDF arm as a ModelSpec holds it once resolved: the document itself, so that a recorded
-/// experiment needs no data files; parsed (parse_urdf, default options) where a model is built.
+/// experiment needs no data files; parsed (parse_urdf, default options) once, when it is read.
 struct UrdfSet {
   std::string name;  ///< the shipped name or the file given
   std::string urdf;  ///< the URDF text
+  /// The arm parse_urdf makes of `urdf` (`name` as the file of messages), set by the reader and
+  /// shared by copies (read-only); null for a set built in code.
+  std::shared_ptr<const UrdfRobot> parsed;
   static constexpr bool kHasFields = true;
   template <class Self, class Archive>
   static void fields(Self& s, Archive& a) {
     a.required("name", s.name);
     a.required("urdf", s.urdf);
   }
-  UrdfRobot parse() const;  ///< parse_urdf of the text, `name` as the file of messages
+  /// Parses `urdf` into `parsed` (throws InputError naming `name` if it is not a valid arm).
+  void parse();
+  /// The arm: `parsed`, or the text parsed now if it was never parsed.
+  UrdfRobot robot() const;
 };
 
 /// A parameter set as a field: a shipped name or file (resolved when read: a DH set, or a URDF arm

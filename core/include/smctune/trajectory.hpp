@@ -3,6 +3,7 @@
 // fixed y, orientation held) -> closed-form IK with nearest-branch selection -> a critically damped
 // state-variable low-pass filter in joint space, which yields consistent q_d, dq_d, qdd_d.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -103,8 +104,77 @@ struct FilterSpec {
 
 inline constexpr double kMaxDuration = 3600.0;  ///< longest run [s]
 
+/// How a joint-space reference moves: through waypoints, or in sinusoids.
+enum class JointMotionKind { waypoints, sinusoid };
+inline constexpr EnumName<JointMotionKind> kJointMotionKinds[] = {{JointMotionKind::waypoints, "waypoints"},
+                                                                  {JointMotionKind::sinusoid, "sinusoid"}};
+constexpr const auto& enum_names(JointMotionKind) { return kJointMotionKinds; }
+
+/// How a waypoint reference moves from one waypoint to the next.
+enum class WaypointBlend {
+  linear,   ///< constant speed between waypoints (the filter rounds the corners)
+  quintic,  ///< rest to rest: q - q_a = (q_b - q_a)(10 s^3 - 15 s^4 + 6 s^5), s = (t - t_a) / (t_b - t_a)
+};
+inline constexpr EnumName<WaypointBlend> kWaypointBlends[] = {{WaypointBlend::linear, "linear"},
+                                                              {WaypointBlend::quintic, "quintic"}};
+constexpr const auto& enum_names(WaypointBlend) { return kWaypointBlends; }
+
+/// One waypoint: the joint configuration `q` [rad or m] reached at time `t` [s].
+struct JointWaypoint {
+  double t = 0;
+  VecN q;
+
+  static constexpr bool kHasFields = true;
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a.required("t", s.t);
+    a.required("q", s.q);
+  }
+};
+
+/// A reference given in joint space, for any arm (docs/SIMULATION.md, "Joint-space references"):
+/// the joint signal that the Cartesian path's inverse kinematics would otherwise give, before the
+/// same filter and limit checks. It starts at ReferenceSpec::q_start at t = 0.
+///   waypoints: from q_start to each waypoint in turn (`blend`), then held at the last one;
+///   sinusoid:  q_j(t) = q_start_j + amplitude_j (sin(2 pi frequency_hz_j t + phase_j) - sin(phase_j)).
+/// The per-joint settings hold one value (every joint) or one per joint.
+struct JointMotionSpec {
+  JointMotionKind kind = JointMotionKind::sinusoid;
+  std::vector<JointWaypoint> waypoints;  ///< times strictly increasing, all > 0; kind waypoints only
+  WaypointBlend blend = WaypointBlend::quintic;
+  VecN amplitude = VecN::Constant(1, 0.1);     ///< [rad or m], >= 0
+  VecN frequency_hz = VecN::Constant(1, 0.1);  ///< [Hz], >= 0
+  VecN phase = VecN::Zero(1);                  ///< [rad]
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a reference's "joint_space" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("kind", s.kind);
+    const bool waypoints = s.kind == JointMotionKind::waypoints;
+    constexpr const char* listed = "is for \"kind\": \"waypoints\"";
+    a("waypoints", only_if(waypoints, s.waypoints, listed));
+    a("blend", only_if(waypoints, s.blend, listed));
+    auto amplitude = per_joint(s.amplitude), frequency = per_joint(s.frequency_hz), phase = per_joint(s.phase);
+    constexpr const char* sinusoid = "is for \"kind\": \"sinusoid\"";
+    a("amplitude", only_if(!waypoints, amplitude, sinusoid));
+    a("frequency_hz", only_if(!waypoints, frequency, sinusoid));
+    a("phase", only_if(!waypoints, phase, sinusoid));
+  }
+  /// Every constraint that does not depend on the arm; `at` is "reference.joint_space".
+  void validate(const Where& at) const;
+  /// The sizes against an arm of `joints` joints (waypoints' q: `joints` values; per-joint
+  /// settings: 1 or `joints`).
+  void check_joints(int joints, const Where& at) const;
+  /// The signal at time t [s] for an arm of `joints` joints starting at q_start (validated, sizes
+  /// checked).
+  VecN at(double t, const VecN& q_start) const;
+};
+
 /// What a reference needs. `validate` throws InputError naming `source` and the field.
 struct ReferenceSpec {
+  /// A joint-space reference instead of the Cartesian path (then "path" and "singularity" are not
+  /// used and may not be given).
+  std::optional<JointMotionSpec> joint_space;
   PathSpec path;
   FilterSpec filter;
   /// Joint configuration at t = 0, one value per joint of the arm; selects the IK branch [rad].
@@ -121,16 +191,21 @@ struct ReferenceSpec {
   static constexpr bool kHasFields = true;  ///< fields.hpp: an experiment's "reference" object
   template <class Self, class Archive>
   static void fields(Self& s, Archive& a) {
-    a("path", s.path);
+    a("joint_space", s.joint_space);
+    constexpr const char* cartesian = "is for a Cartesian path: this reference has a \"joint_space\"";
+    a("path", only_if(!s.joint_space, s.path, cartesian));
     a("filter", s.filter);
     a("q_start", s.q_start);
     a("duration", s.duration);
     a("dt", s.dt);
-    a.group("singularity", [&](auto& g) {
-      g("min_shoulder_distance", s.min_shoulder_distance);
-      g("min_sin_elbow", s.min_sin_elbow);
-      g("min_sin_wrist", s.min_sin_wrist);
-    });
+    if (!s.joint_space)
+      a.group("singularity", [&](auto& g) {
+        g("min_shoulder_distance", s.min_shoulder_distance);
+        g("min_sin_elbow", s.min_sin_elbow);
+        g("min_sin_wrist", s.min_sin_wrist);
+      });
+    else
+      a("singularity", only_if(false, s.min_shoulder_distance, cartesian));
   }
   /// Every constraint, the path's and the filter's included; `at` is where the spec sits in the
   /// file ("reference"), for field names ("reference.path.radius").
