@@ -49,10 +49,10 @@ constexpr Step kSteps[] = {
 
 /// Joint friction of the plant that the controller's model lacks (docs/LOOP.md: an assumption of
 /// the order of published UR5 identifications, not a measured set).
-JointFriction unknown_friction() {
-  JointFriction f;
-  f.viscous << 2.0, 2.0, 1.5, 0.5, 0.5, 0.5;
-  f.coulomb << 4.0, 4.0, 3.0, 1.0, 1.0, 1.0;
+FrictionSpec unknown_friction() {
+  FrictionSpec f;
+  f.viscous = (VecN(kDof) << 2.0, 2.0, 1.5, 0.5, 0.5, 0.5).finished();
+  f.coulomb = (VecN(kDof) << 4.0, 4.0, 3.0, 1.0, 1.0, 1.0).finished();
   return f;
 }
 

@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <functional>
+#include <random>
 #include <string>
 
 #include <kdl/chaindynparam.hpp>
@@ -306,6 +307,47 @@ TEST(ArmLoop, AUrdfExperimentIsRecordedInlineAndReadsBackWithoutDataFiles) {
   EXPECT_EQ(a.q, b.q);
 }
 
+TEST(ArmLoop, APayloadOnAUrdfArmIsAPointMassAtTheToolAndFrictionOverridesArePerJoint) {
+  // a point mass m at p = T_tool c adds m J_p' J_p to M and -m J_p' g to G, J_p = J_v - [R c]x J_w
+  // the point's Jacobian from the tool's geometric Jacobian (hand formulas, no payload code)
+  const Experiment e = load_experiment("panda-circle-uniform");
+  ModelSpec with = e.plant;
+  with.payload = Payload{2.5, Vec3(0.01, -0.02, 0.05)};
+  with.friction = FrictionSpec{(VecN(7) << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7).finished(), VecN::Constant(1, 0.25), 0.05};
+  const ChainArmModel bare(e.plant.resolve_urdf(Where("e.json", "plant")));
+  const ChainArmModel loaded(with.resolve_urdf(Where("e.json", "plant")));
+  ChainWorkspace ws;
+  std::mt19937_64 rng(5);
+  double worst = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    VecN q(7);
+    for (int i = 0; i < 7; ++i) q[i] = -1.5 + 3 * uniform01(rng);
+    const Pose T = tool_pose(bare.chain(), ws, q);
+    const JacobianN J = geometric_jacobian(bare.chain(), ws, q);
+    const Vec3 r = T.linear() * with.payload->com;
+    Mat3 skew;
+    skew << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> Jp = J.topRows(3) - skew * J.bottomRows(3);
+    const double m = with.payload->mass;
+    const MatN dM = mass_matrix(loaded.chain(), ws, q) - mass_matrix(bare.chain(), ws, q);
+    const VecN dG = gravity_torque(loaded.chain(), ws, q) - gravity_torque(bare.chain(), ws, q);
+    worst = std::max(worst, (dM - m * Jp.transpose() * Jp).cwiseAbs().maxCoeff());
+    worst = std::max(worst, (dG + m * Jp.transpose() * bare.chain().gravity()).cwiseAbs().maxCoeff() / 100);
+  }
+  std::printf("  panda + 2.5 kg point payload against m J_p'J_p and -m J_p'g: %.1e\n", worst);
+  EXPECT_LT(worst, 1e-12);
+  // friction: the override's values per joint, one number for every joint, its coulomb_velocity
+  const VecN dq = VecN::LinSpaced(7, -0.3, 0.3);
+  const VecN f = loaded.friction_torque(dq);
+  for (int i = 0; i < 7; ++i)
+    EXPECT_DOUBLE_EQ(f[i], 0.1 * (i + 1) * dq[i] + 0.25 * std::tanh(dq[i] / 0.05)) << i;
+  // and the loop runs the loaded arm
+  Experiment run = shortened("panda-circle-uniform", 0.2);
+  run.plant = with;
+  Trace tr;
+  EXPECT_EQ(simulate(PreparedExperiment(run, "payload"), paper_gains("ctc"), tr).status, RunStatus::completed);
+}
+
 TEST(ArmLoop, AUrdfArmsMistakesAreOneLineNamingTheField) {
   const std::string file = "exp.json";
   const json base = to_json(load_experiment("panda-circle-uniform"));
@@ -320,9 +362,10 @@ TEST(ArmLoop, AUrdfArmsMistakesAreOneLineNamingTheField) {
             "exp.json: initial_error: has 2 values, the arm has 7 joints (got [0.1, 0.1])");
   EXPECT_EQ(message([](json& d) { d["controller_model"]["params"] = "paper"; }),
             "exp.json: controller_model.params: must be a URDF arm, as the plant is (got \"paper\")");
-  EXPECT_EQ(message([](json& d) { d["plant"]["payload"] = {{"mass", 1}, {"com", {0, 0, 0}}}; }),
-            "exp.json: plant.payload: applies to DH parameter sets only (a URDF arm carries its payload as a "
-            "link) (got an object)");
+  EXPECT_EQ(message([](json& d) { d["plant"]["friction"] = {{"viscous", {0.1, 0.2}}}; }),
+            "exp.json: plant.friction.viscous: has 2 values, the arm has 7 joints (got [0.1, 0.2])");
+  EXPECT_EQ(message([](json& d) { d["plant"]["payload"] = {{"mass", -1}, {"com", {0, 0, 0}}}; }),
+            "exp.json: plant.payload.mass: must be in [0, 10000] (got -1)");
   EXPECT_EQ(message([](json& d) { d["loop"] = {{"position_noise", json::array({1e-4, 1e-4})}}; }),
             "exp.json: loop.position_noise: has 2 values, the arm has 7 joints (got [0.0001, 0.0001])");
   const std::string bad_urdf = message([](json& d) { d["plant"]["params"]["urdf"] = "<robot name='x'>"; });

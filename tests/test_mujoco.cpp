@@ -548,7 +548,7 @@ TEST(Friction, AFallingArmWithViscousFrictionAgreesOnBothEngines) {
 
 TEST(Friction, AControllerWhoseModelHasTheFrictionCompensatesIt) {
   Experiment e = shortened("circle-uniform", 2.0);
-  JointFriction f;
+  FrictionSpec f;
   f.viscous.setConstant(0.02);
   f.coulomb.setConstant(0.01);
   f.coulomb_velocity = 0.05;

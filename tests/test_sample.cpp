@@ -165,7 +165,7 @@ TEST(Sample, BadBlocksAreOneLineErrorsNamingTheFieldAndValue) {
   EXPECT_NE(error_of([](json& b) { b["initial_error"] = {{"distribution", "uniform"}, {"min", -4}, {"max", 0}}; })
                 .find("initial_error.min: must be in [-3.14159"),
             std::string::npos);
-  EXPECT_NE(error_of([](json& b) { b["coulomb_friction"] = json::array({1, 2}); }).find("coulomb_friction: must be one distribution or an array of 6"),
+  EXPECT_NE(error_of([](json& b) { b["coulomb_friction"] = json::array({1, 2}); }).find("coulomb_friction: has 2 distributions, the arm has 6 joints"),
             std::string::npos);
   EXPECT_NE(error_of([](json& b) { b["engines"] = json::array({"bullet"}); }).find("engines[0]: unknown plant engine"),
             std::string::npos);
@@ -286,6 +286,32 @@ TEST(RobustnessStatistics, TheCostComesFirstThenTheMetricColumnsARobustnessStudy
   EXPECT_EQ(robustness_value(run, 0), 7);
   EXPECT_EQ(robustness_value(run, 1), 2);
   EXPECT_EQ(robustness_value(run, 8), 0.125);
+}
+
+TEST(Sample, AUrdfArmTakesPayloadAndPerJointFrictionDraws) {
+  json b = block();
+  b["experiment"] = "panda-circle-disturbed";
+  b["coulomb_friction"] = json::array({0, 0, 0, 0, 0, 0, {{"distribution", "uniform"}, {"min", 0}, {"max", 0.2}}});
+  const std::vector<ScenarioSpec> s = expand(b);
+  ASSERT_EQ(s.size(), 16u);
+  for (const ScenarioSpec& sc : s) {
+    ASSERT_TRUE(sc.plant && sc.plant->payload && sc.plant->friction);
+    ASSERT_EQ(sc.plant->friction->viscous.size(), 7);
+    EXPECT_EQ(sc.plant->friction->coulomb[0], 0.0);
+    EXPECT_LE(sc.plant->friction->coulomb[6], 0.2);
+    EXPECT_LE(sc.plant->payload->mass, 1.0);
+    // the arm resolves with the draws (payload on its tool, seven friction values)
+    const UrdfRobot arm = sc.plant->resolve_urdf(Where("set.json", "plant"));
+    EXPECT_EQ(arm.friction.viscous, sc.plant->friction->viscous);
+  }
+  // the first six joints draw what the UR5's do from the same stream
+  const std::vector<ScenarioSpec> ur = expand(block());
+  EXPECT_EQ(ur[3].plant->friction->viscous, s[3].plant->friction->viscous.head(6));
+  b["coulomb_friction"] = json::array({0, 0, 0, 0, 0, 0});
+  const std::string m = error_of([&](json& d) { d = b; });
+  EXPECT_NE(m.find("set.json: scenarios[0].sample.coulomb_friction: has 6 distributions, the arm has 7 joints"),
+            std::string::npos)
+      << m;
 }
 
 TEST(Sample, ABlockTakesALoopProfileThatEveryScenarioRunsAndTheRecordKeeps) {

@@ -12,7 +12,7 @@ ChainArmModel::ChainArmModel(UrdfRobot robot) : robot_(std::move(robot)), chain_
 }
 
 VecN ChainArmModel::friction_torque(const VecN& dq) const {
-  const double v0 = JointFriction{}.coulomb_velocity;
+  const double v0 = robot_.friction.coulomb_velocity;
   VecN f(dof());
   for (int i = 0; i < dof(); ++i)
     f[i] = robot_.friction.viscous[i] * dq[i] + robot_.friction.coulomb[i] * std::tanh(dq[i] / v0);

@@ -40,7 +40,9 @@ RobotParams ModelSpec::resolve(const Where& at) const {
   }
   if (payload) p.payload = *payload;
   if (armature) p.armature = for_joints(*armature, kDof, at / "armature");
-  if (friction) p.friction = *friction;
+  if (friction)
+    p.friction = JointFriction{for_joints(friction->viscous, kDof, at / "friction" / "viscous"),
+                               for_joints(friction->coulomb, kDof, at / "friction" / "coulomb"), friction->coulomb_velocity};
   p.validate(at / "params");
   return p;
 }
@@ -48,28 +50,24 @@ RobotParams ModelSpec::resolve(const Where& at) const {
 UrdfRobot ModelSpec::resolve_urdf(const Where& at) const {
   (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);
   if (!urdf) (at / "params").fail("is a DH parameter set, not a URDF arm", "\"" + params + "\"");
-  if (payload)
-    (at / "payload").fail("applies to DH parameter sets only (a URDF arm carries its payload as a link)", "an object");
   UrdfRobot robot = urdf->robot();
   const int n = robot.chain.dof();
   for (ChainJoint& j : robot.chain.joints) {
     j.inertial.mass *= mass_scale;
     j.inertial.inertia *= mass_scale;
   }
+  if (payload) {
+    payload->validate(at / "payload");
+    add_payload(robot.chain, *payload);
+  }
   if (armature) {
     const VecN a = for_joints(*armature, n, at / "armature");
     for (int k = 0; k < n; ++k) robot.chain.joints[static_cast<std::size_t>(k)].armature = a[k];
   }
   if (friction) {
-    const auto uniform = [&](const Vec6& v, const char* key) {
-      if (!(v.array() == v[0]).all())
-        (at / "friction" / key)
-            .fail("must be one number on a URDF arm (per-joint friction belongs in the URDF's <dynamics>)",
-                  format_values(v));
-      return VecN::Constant(n, v[0]);
-    };
-    robot.friction.viscous = uniform(friction->viscous, "viscous");
-    robot.friction.coulomb = uniform(friction->coulomb, "coulomb");
+    robot.friction.viscous = for_joints(friction->viscous, n, at / "friction" / "viscous");
+    robot.friction.coulomb = for_joints(friction->coulomb, n, at / "friction" / "coulomb");
+    robot.friction.coulomb_velocity = friction->coulomb_velocity;
   }
   const Where file(urdf->name);
   robot.chain.validate(file);
@@ -77,6 +75,17 @@ UrdfRobot ModelSpec::resolve_urdf(const Where& at) const {
   robot.friction.validate(robot.chain, file);
   return robot;
 }
+
+void FrictionSpec::validate(const Where& at) const {
+  for (Eigen::Index i = 0; i < viscous.size(); ++i)
+    (at / "viscous")[static_cast<std::size_t>(i)].check_range(viscous[i], 0, kMaxViscous);
+  for (Eigen::Index i = 0; i < coulomb.size(); ++i)
+    (at / "coulomb")[static_cast<std::size_t>(i)].check_range(coulomb[i], 0, kMaxTorque);
+  (at / "coulomb_velocity").check_range(coulomb_velocity, 0, kMaxJointSpeed, true);
+}
+
+FrictionSpec FrictionSpec::of(const JointFriction& f) { return {f.viscous, f.coulomb, f.coulomb_velocity}; }
+FrictionSpec FrictionSpec::of(const ChainFriction& f) { return {f.viscous, f.coulomb, f.coulomb_velocity}; }
 
 void ModelSpec::validate(const Where& at) const {
   (at / "mass_scale").check_range(mass_scale, 0, kMaxMassScale, true);

@@ -366,6 +366,22 @@ void ChainFriction::validate(const Chain& chain, const Where& at) const {
     (w / "damping").check_range(viscous[k], 0, kMaxViscous);
     (w / "friction").check_range(coulomb[k], 0, kMaxTorque);
   }
+  (at / "friction" / "coulomb_velocity").check_range(coulomb_velocity, 0, kMaxJointSpeed, true);
+}
+
+void add_payload(Chain& chain, const Payload& payload) {
+  if (!(payload.mass > 0) || chain.joints.empty()) return;
+  ChainInertial& in = chain.joints.back().inertial;
+  const Vec3 p = chain.tool * payload.com;  // link frame
+  const double mass = in.mass + payload.mass;
+  const Vec3 com = (in.mass * in.com + payload.mass * p) / mass;
+  // about the new CoM, in the inertial frame's axes (in.rotation maps them into the link frame)
+  const Mat3& R = in.rotation;
+  const Mat3 I = in.inertia + point_inertia(in.mass, R.transpose() * (in.com - com)) +
+                 point_inertia(payload.mass, R.transpose() * (p - com));
+  in.mass = mass;
+  in.com = com;
+  in.inertia = 0.5 * (I + I.transpose());
 }
 
 namespace {

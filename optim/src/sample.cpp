@@ -161,10 +161,10 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
   const ModelSpec base_plant = s.base.plant ? *s.base.plant : s.base.base->plant;
   // resolved where the experiment or plant was parsed: a DH set, or a URDF arm
   const int joints = base_plant.urdf ? base_plant.urdf->robot().chain.dof() : kDof;
-  if (base_plant.urdf && (s.payload_mass || s.payload_com || s.viscous_friction || s.coulomb_friction))
-    (at / (s.payload_mass || s.payload_com ? "payload_mass" : "viscous_friction"))
-        .fail("applies to DH parameter sets only (the base plant is the URDF arm " + base_plant.urdf->name + ")",
-              "a distribution");
+  // the base plant's own payload and friction, which a draw of one of their fields keeps the rest of
+  const Payload base_payload = base_plant.set ? base_plant.set->payload : Payload{};
+  const FrictionSpec base_friction = base_plant.set ? FrictionSpec::of(base_plant.set->friction)
+                                                    : FrictionSpec::of(base_plant.urdf->robot().friction);
   for (std::size_t i = 0; i < static_cast<std::size_t>(s.count); ++i) {
     ScenarioSpec sc = s.base;
     sc.sample = spec;
@@ -175,7 +175,7 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
       p.mass_scale = draw(*s.mass_scale, rng);
     }
     if (s.payload_mass || s.payload_com) {
-      Payload pl = p.payload ? *p.payload : base_plant.set->payload;
+      Payload pl = p.payload ? *p.payload : base_payload;
       if (s.payload_mass) {
         auto rng = stream(s.seed, i, payload_mass_stream);
         pl.mass = draw(*s.payload_mass, rng);
@@ -185,11 +185,11 @@ std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>&
     }
     if (s.armature) p.armature = draw_joints(*s.armature, joints, stream(s.seed, i, armature_stream), at / "armature");
     if (s.viscous_friction || s.coulomb_friction) {
-      JointFriction f = p.friction ? *p.friction : base_plant.set->friction;
+      FrictionSpec f = p.friction ? *p.friction : base_friction;
       if (s.viscous_friction)
-        f.viscous = draw_components<kDof>(s.viscous_friction->each, stream(s.seed, i, viscous_stream));
+        f.viscous = draw_joints(*s.viscous_friction, joints, stream(s.seed, i, viscous_stream), at / "viscous_friction");
       if (s.coulomb_friction)
-        f.coulomb = draw_components<kDof>(s.coulomb_friction->each, stream(s.seed, i, coulomb_stream));
+        f.coulomb = draw_joints(*s.coulomb_friction, joints, stream(s.seed, i, coulomb_stream), at / "coulomb_friction");
       p.friction = f;
     }
     if (s.engines) {

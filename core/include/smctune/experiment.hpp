@@ -56,6 +56,29 @@ struct JointOverride {
   O& value;
 };
 
+/// A plant's joint-friction override (an experiment's "plant.friction"; docs/MODEL.md): each
+/// coefficient one number (every joint) or one per joint of the arm. Keys not given are 0, and
+/// JointFriction's 0.01 rad/s for coulomb_velocity.
+struct FrictionSpec {
+  VecN viscous = VecN::Zero(1);     ///< [N m s/rad or N s/m], in [0, 1e4]
+  VecN coulomb = VecN::Zero(1);     ///< [N m or N], in [0, 1e6]
+  double coulomb_velocity = JointFriction{}.coulomb_velocity;  ///< v0 of tanh(dq / v0) on our engine [rad/s]
+
+  static constexpr bool kHasFields = true;  ///< fields.hpp: a "friction" object
+  template <class Self, class Archive>
+  static void fields(Self& s, Archive& a) {
+    a("viscous", per_joint(s.viscous));
+    a("coulomb", per_joint(s.coulomb));
+    a("coulomb_velocity", s.coulomb_velocity);
+  }
+  /// The ranges above: "<at>.viscous[i]: must be in [0, 10000] (got -1)".
+  void validate(const Where& at) const;
+  /// A DH set's friction as an override (six values each).
+  static FrictionSpec of(const JointFriction& f);
+  /// A URDF arm's friction (its <dynamics>) as an override.
+  static FrictionSpec of(const ChainFriction& f);
+};
+
 struct ModelSpec {
   std::string params = "paper";     ///< name or file, as resolve_robot_params
   /// The parameter set itself, once resolved: files are read where a file is parsed (the CLI's
@@ -63,9 +86,11 @@ struct ModelSpec {
   std::optional<RobotParams> set;
   std::optional<UrdfSet> urdf;      ///< instead of `set`: a URDF arm, once resolved
   double mass_scale = 1.0;          ///< multiplies every link mass and inertia, in (0, 1e3]
-  std::optional<Payload> payload;   ///< replaces the set's payload (DH sets only)
+  /// Replaces the set's payload (a DH set's, at frame 6); on a URDF arm a point mass at `com` in the
+  /// tool frame, fixed to the last link (add_payload, urdf.hpp).
+  std::optional<Payload> payload;
   std::optional<VecN> armature;     ///< replaces the set's armature (one value or one per joint)
-  std::optional<JointFriction> friction;  ///< replaces the set's joint friction
+  std::optional<FrictionSpec> friction;  ///< replaces the set's or the URDF's joint friction
   /// The plant's engine (the experiment's "plant" only; a controller's model has none): ours, or
   /// MuJoCo with `mujoco` (integrator, timestep) (docs/SIMULATION.md "Plant engines").
   PlantEngine engine = PlantEngine::smctune;
@@ -91,9 +116,8 @@ struct ModelSpec {
   void validate(const Where& at) const;
   /// The DH set with the overrides, validated; `at`: this spec. A URDF arm is an InputError.
   RobotParams resolve(const Where& at) const;
-  /// The URDF arm with the overrides (mass_scale on every inertial, armature, friction from a
-  /// friction override equal on every joint), validated; an InputError for a DH set, a payload,
-  /// or an override of another joint count.
+  /// The URDF arm with the overrides (mass_scale on every inertial, then the payload, armature,
+  /// friction), validated; an InputError for a DH set or an override of another joint count.
   UrdfRobot resolve_urdf(const Where& at) const;
   bool is_urdf() const { return urdf.has_value(); }
 };
@@ -102,7 +126,7 @@ void read_value(const nlohmann::json& v, const Where& at,
 nlohmann::json write_value(RobotSetField<const std::string, const std::optional<RobotParams>, const std::optional<UrdfSet>> f);
 void read_value(const nlohmann::json& v, const Where& at, JointOverride<std::optional<VecN>> f);
 nlohmann::json write_value(JointOverride<const std::optional<VecN>> f);
-/// {"params": name, file or an inline parameter set (resolved here), "mass_scale", "payload": {"mass", "com"}, "armature": number or [6], "friction":
+/// {"params": name, file or an inline parameter set (resolved here), "mass_scale", "payload": {"mass", "com"}, "armature": number or [n], "friction":
 /// {"viscous", "coulomb", "coulomb_velocity"}, "engine": "smctune" | "mujoco", "integrator": "rk4" |
 /// "euler" | "implicit", "timestep": s}, each optional (defaults from `base`; "integrator" and
 /// "timestep" only with engine "mujoco"); unknown keys are errors. Written: "params" inline when

@@ -57,6 +57,9 @@ struct ChainLimits {
 struct ChainFriction {
   VecN viscous;  ///< <dynamics damping> [N m s/rad or N s/m], in [0, kMaxViscous]
   VecN coulomb;  ///< <dynamics friction> [N m or N], in [0, kMaxTorque]
+  /// v0 of coulomb tanh(dq / v0) on our engine [rad/s or m/s], in (0, kMaxJointSpeed] (URDF has
+  /// none: JointFriction's default; an experiment's plant.friction may set it).
+  double coulomb_velocity = JointFriction{}.coulomb_velocity;
   /// Throws InputError "<at>: joint <name>.dynamics.damping: must be in [0, 1e4] (got -1)".
   void validate(const Chain& chain, const Where& at) const;
 };
@@ -75,6 +78,11 @@ struct UrdfRobot {
   /// to it (immobile), links above the base, and links beyond a moving joint off the base-tip path.
   std::vector<std::string> left_out;
 };
+
+/// Fixes `payload` (a point mass at payload.com in the tool frame, Chain::tool) to the chain's last
+/// link: its inertial becomes the one rigid body of both (combined mass, CoM, and the inertia about
+/// the new CoM in the link's inertial axes). A zero mass changes nothing.
+void add_payload(Chain& chain, const Payload& payload);
 
 /// Reads the URDF file `path` (read_text_file: a missing file, a folder or a device is an
 /// InputError naming it) and loads it with parse_urdf(text, path, options).

@@ -75,8 +75,8 @@ struct SampleSpec {
   std::optional<SampleDistribution> payload_mass;      ///< [kg], [0, 1e4]
   std::optional<Components<3>> payload_com;            ///< [m], [-100, 100]
   std::optional<Components<Eigen::Dynamic>> armature;  ///< [kg m^2], [0, 1e4], per joint
-  std::optional<Components<kDof>> viscous_friction;    ///< [N m s/rad], [0, 1e4] (DH sets)
-  std::optional<Components<kDof>> coulomb_friction;    ///< [N m], [0, 1e6] (DH sets)
+  std::optional<Components<Eigen::Dynamic>> viscous_friction;  ///< [N m s/rad], [0, 1e4], per joint
+  std::optional<Components<Eigen::Dynamic>> coulomb_friction;  ///< [N m], [0, 1e6], per joint
   std::optional<Components<Eigen::Dynamic>> initial_error;  ///< [rad], [-pi, pi], per joint
   bool disturbance_seeds = false;  ///< a drawn disturbance seed per sample
   bool noise_seeds = false;        ///< a drawn path-noise seed per sample
@@ -115,8 +115,7 @@ SampleSpec sample_spec_from_json(const nlohmann::json& node, const Where& at);
 nlohmann::json to_json(const SampleSpec& spec);
 
 /// The `count` scenarios of a block, in index order; each points back to `spec`. InputError at `at`
-/// (the block) for a draw the base plant cannot take (another joint count, a DH-only draw on a
-/// URDF arm).
+/// (the block) for a draw the base plant cannot take (a per-joint list of another joint count).
 std::vector<ScenarioSpec> expand_sample(const std::shared_ptr<const SampleSpec>& spec, const Where& at);
 
 /// What was drawn for each sampled scenario of `scenarios` (others are skipped): [{"scenario",
