@@ -211,6 +211,30 @@ TEST(Tuning, ShortJobStrictlyLowersTheCostOfThePaperGainsAndGeneralises) {
   EXPECT_TRUE(r.contains("snapped"));
 }
 
+// Found by the Panda's real-loop jobs: a held-out scenario whose plant override was a DH set under
+// a URDF arm's experiment failed after the whole tuning, and its message named the controller's
+// model. The held-out set is now built first, and the message names the plant.
+TEST(Tuning, ABadHeldOutScenarioFailsBeforeAnyEvaluationNamingThePlant) {
+  json doc = short_job();
+  doc["cost"]["held_out"] = json::parse(R"([{"experiment": "panda-circle-uniform", "duration": 0.5,
+                                               "steady_after": 0.25, "plant": {"params": "paper"}}])");
+  const JobConfig j = job(doc);
+  int evaluations = 0;
+  JobHooks hooks;
+  hooks.on_evaluation = [&](const Evaluation&, const Eigen::VectorXd&) { ++evaluations; };
+  std::string msg;
+  try {
+    run_job(j, hooks);
+  } catch (const InputError& e) {
+    msg = e.what();
+  }
+  EXPECT_EQ(evaluations, 0);
+  EXPECT_NE(msg.find("job.json (held out): scenario 0 (panda-circle-uniform/T=0.5s/plant=paper): plant.params: must be a "
+                     "URDF arm, as the experiment's controller model is (got \"paper\")"),
+            std::string::npos)
+      << msg;
+}
+
 TEST(Tuning, WholeJobIsBitIdenticalForOneAndTwoThreads) {
   json doc = short_job();
   doc["pipeline"][0]["max_evaluations"] = 12;

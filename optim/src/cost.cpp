@@ -183,7 +183,15 @@ ScenarioSet::ScenarioSet(const std::vector<ScenarioSpec>& specs, const CostWeigh
     if (s.steady_after) e.sim.metrics.steady_after = *s.steady_after;
     const std::string scenario = "scenario " + std::to_string(i) + " (" + s.label() + ")";
     check_steady_window(e, at.at(scenario + ": " + (s.steady_after ? "steady_after" : "metrics.steady_after of its experiment")));
-    if (s.plant) e.plant = *s.plant;
+    if (s.plant) {
+      e.plant = *s.plant;
+      if (e.plant.is_urdf() != e.controller_model.is_urdf())
+        at.at(scenario + ": plant.params")
+            .fail(std::string("must be ") +
+                      (e.controller_model.is_urdf() ? "a URDF arm, as the experiment's controller model is"
+                                                    : "a DH parameter set, as the experiment's controller model is"),
+                  "\"" + e.plant.params + "\"");
+    }
     if (s.initial_error) e.initial_error = *s.initial_error;
     if (s.loop) {
       e.loop = *s.loop;

@@ -197,7 +197,13 @@ std::string improving_move(const JobConfig& job, const ScenarioSet& set, const E
   return "";
 }
 
-void evaluate_outcome(const JobConfig& job, const ScenarioSet& set, JobOutcome& out) {
+std::optional<ScenarioSet> held_out_set(const JobConfig& job, int threads) {
+  if (job.cost.held_out.empty()) return std::nullopt;
+  return ScenarioSet(job.cost.held_out, job.cost.weights, job.cost.aggregation, job.source + " (held out)", threads);
+}
+
+void evaluate_outcome(const JobConfig& job, const ScenarioSet& set, const std::optional<ScenarioSet>& held,
+                      JobOutcome& out) {
   const GainsSpace& space = job.space;
   out.best_x = space.extract(out.tuned);
   out.after = set.evaluate(out.tuned);
@@ -206,11 +212,9 @@ void evaluate_outcome(const JobConfig& job, const ScenarioSet& set, JobOutcome& 
     out.snapped_cost = set.evaluate(snapped);
     out.snapped_note = note;
   }
-  if (!job.cost.held_out.empty()) {
-    const ScenarioSet held(job.cost.held_out, job.cost.weights, job.cost.aggregation,
-                           job.source + " (held out)", job.threads);
-    out.held_out_before = held.evaluate(out.start);
-    out.held_out_after = held.evaluate(out.tuned);
+  if (held) {
+    out.held_out_before = held->evaluate(out.start);
+    out.held_out_after = held->evaluate(out.tuned);
   }
 }
 
@@ -241,6 +245,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   const GainsSpace& space = job.space;
   const ScenarioSet set(job.cost.scenarios, job.cost.weights, job.cost.aggregation, job.source, job.threads);
+  const std::optional<ScenarioSet> held = held_out_set(job, job.threads);
 
   // run_stage hands the objective points inside the unit box (it clamps Ceres' steps)
   const auto evaluate_at = [&](const Eigen::VectorXd& u) {
@@ -307,7 +312,7 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   out.stages = cp.stages_done;
   out.tuned = space.apply(space.space().from_unit(cp.best_u));
 
-  evaluate_outcome(job, set, out);
+  evaluate_outcome(job, set, held, out);
   out.total_seconds = seconds_offset + since();
   return out;
 }

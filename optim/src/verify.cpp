@@ -117,7 +117,7 @@ VerifyReport verify_tuned(const json& doc, const TunedResult& recorded, const Wh
   o.search_seconds = recorded.timings.search_seconds;  // what describes the run: checked for form only
   o.total_seconds = recorded.timings.total_seconds;
   o.before = set.evaluate(o.start);
-  evaluate_outcome(rerun, set, o);
+  evaluate_outcome(rerun, set, held_out_set(rerun, threads), o);
 
   TunedResult expected = tuned_result(job, o, recorded.threads);
   // the MPI rank count, like the thread count, describes the run: checked for form, and required

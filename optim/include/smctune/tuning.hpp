@@ -190,10 +190,15 @@ struct JobOutcome {
   bool interrupted = false;
 };
 
+/// The job's held-out scenarios as a set (none: nullopt), built where the job starts, so that a bad
+/// held-out scenario is an InputError before any tuning, not after it.
+std::optional<ScenarioSet> held_out_set(const JobConfig& job, int threads);
 /// Fills the parts of an outcome that follow from `out.start` and `out.tuned`: best_x, the tuned
 /// cost on `set` (the job's tuning scenarios), the snapped exponents and their cost, the held-out
-/// costs. run_job and verify_result both use it, so a result is re-derived exactly as it was made.
-void evaluate_outcome(const JobConfig& job, const ScenarioSet& set, JobOutcome& out);
+/// costs on `held` (held_out_set). run_job and verify_result both use it, so a result is re-derived
+/// exactly as it was made.
+void evaluate_outcome(const JobConfig& job, const ScenarioSet& set, const std::optional<ScenarioSet>& held,
+                      JobOutcome& out);
 /// {"<parameter name>": value, ...} (tuned_parameters, stage best points).
 std::map<std::string, double> parameter_values(const GainsSpace& space, const Eigen::VectorXd& x);
 /// The inverse: the values of exactly the space's parameters (another name, or one missing, is an
