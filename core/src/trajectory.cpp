@@ -163,9 +163,6 @@ void check_positive(const Where& at, double v) {
   if (!(v > 0)) at.fail("must be > 0", v);
 }
 
-}  // namespace
-
-namespace {
 /// Most waypoints of a joint-space reference: a mistyped file cannot exhaust memory.
 constexpr std::size_t kMaxWaypoints = 100000;
 constexpr double kMaxFrequencyHz = 1e4;
@@ -175,6 +172,7 @@ double joint_value(const VecN& v, int j) { return v.size() == 1 ? v[0] : v[j]; }
 void check_values(const VecN& v, const Where& at, double lo, double hi) {
   for (Eigen::Index i = 0; i < v.size(); ++i) at[static_cast<std::size_t>(i)].check_range(v[i], lo, hi);
 }
+
 }  // namespace
 
 void JointMotionSpec::validate(const Where& at) const {
