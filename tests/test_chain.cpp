@@ -41,6 +41,7 @@
 #include "smctune/chain.hpp"
 #include "smctune/dynamics.hpp"
 #include "smctune/kinematics.hpp"
+#include "smctune/urdf.hpp"
 
 #include "alloc_counter.hpp"  // every C++ allocation of this binary counted
 
@@ -213,7 +214,10 @@ Mat3 random_inertia(std::mt19937_64& rng) {
 }
 
 /// n joints; the joints at `prismatic` are prismatic. Axes: e_z, e_x and random unit vectors in turn.
-ChainDraw random_chain(int n, std::vector<int> prismatic, std::uint64_t seed) {
+/// With `right_angles`, DH-like origins instead: joint k's rpy is (k pi/2, 0, 0) about e_z, except
+/// every fifth joint (random rpy, axis e_z) and every seventh (random rpy and axis), so that the
+/// model has joints of every JointRotation shape (chain.ShapesOfJointRotationsAreClassified).
+ChainDraw random_chain(int n, std::vector<int> prismatic, std::uint64_t seed, bool right_angles = false) {
   std::mt19937_64 rng(seed);
   ChainDraw d;
   for (int k = 0; k < n; ++k) {
@@ -224,6 +228,12 @@ ChainDraw random_chain(int n, std::vector<int> prismatic, std::uint64_t seed) {
     if (k % 3 == 0) j.axis = Vec3::UnitZ();
     else if (k % 3 == 1) j.axis = Vec3::UnitX();
     else j.axis = uniform3(rng, -1, 1).normalized();
+    if (right_angles && k % 7 == 6) {
+      j.axis = uniform3(rng, -1, 1).normalized();
+    } else if (right_angles) {
+      j.axis = Vec3::UnitZ();
+      if (k % 7 != 4) j.rpy = Vec3((k % 4) * kPi / 2, 0, 0);
+    }
     j.armature = k % 2 == 0 ? uniform(rng, 0, 0.2) : 0.0;
     j.mass = uniform(rng, 0.3, 5);
     j.com = uniform3(rng, -0.15, 0.15);
@@ -323,6 +333,7 @@ struct KdlCase {
   std::vector<int> prismatic;
   std::uint64_t seed;
   ChainKernels kernels;
+  bool right_angles = false;  // random_chain's DH-like origins
 };
 void PrintTo(const KdlCase& c, std::ostream* os) { *os << c.label; }
 
@@ -330,7 +341,7 @@ class KdlAgreement : public ::testing::TestWithParam<KdlCase> {};
 
 TEST_P(KdlAgreement, GenericKernelAgreesWithKdlOnARandomChain) {
   const KdlCase& cs = GetParam();
-  const ChainDraw draw = random_chain(cs.n, cs.prismatic, cs.seed);
+  const ChainDraw draw = random_chain(cs.n, cs.prismatic, cs.seed, cs.right_angles);
   const ChainModel model(to_chain(draw), {cs.kernels});
   ChainWorkspace ws;
   const KDL::Chain kc = to_kdl(draw);
@@ -405,6 +416,8 @@ std::vector<KdlCase> kdl_cases() {
     out.push_back({"n7" + tail, 7, {}, 104, k});
     out.push_back({"n7_prismatic" + tail, 7, {3}, 105, k});
     out.push_back({"n12" + tail, 12, {2, 9}, 106, k});
+    // every JointRotation shape (Rx(0), Rx(pi/2), Rx(pi), Rx(3 pi/2), general) and a prismatic joint
+    out.push_back({"n12_right_angles" + tail, 12, {9}, 107, k, true});
   }
   return out;
 }
@@ -597,10 +610,31 @@ TEST(chain, AFreeSwingConservesEnergyAtFourthOrder) {
   EXPECT_LT(e1 / e2, 24.0);
 }
 
+TEST(chain, ShapesOfJointRotationsAreClassified) {
+  // the KDL case n12_right_angles covers every shape: check that its model has them where expected
+  using chain_detail::JointRotation;
+  const ChainModel m(to_chain(random_chain(12, {9}, 107, true)));
+  const JointRotation expected[] = {JointRotation::rx0,     JointRotation::rx90,   JointRotation::rx180,
+                                    JointRotation::rx270,   JointRotation::general, JointRotation::rx90,
+                                    JointRotation::general, JointRotation::general, JointRotation::rx0,
+                                    JointRotation::general, JointRotation::rx180,  JointRotation::general};
+  for (int k = 0; k < 12; ++k)
+    EXPECT_EQ(static_cast<int>(m.joint(k).rotation), static_cast<int>(expected[k])) << "joint " << k + 1;
+  // joint 7's random axis turns kernel frame 7, so joint 8's F is general; joint 10 is prismatic
+  // the shipped Panda: joint 1 at rpy 0, joints 2 and 5 at -pi/2, the others at pi/2 (6e-17 snapped)
+  const ChainModel panda(load_urdf(data_dir() + "/robots/panda.urdf").chain);
+  const JointRotation panda_expected[] = {JointRotation::rx0,   JointRotation::rx270, JointRotation::rx90,
+                                          JointRotation::rx90,  JointRotation::rx270, JointRotation::rx90,
+                                          JointRotation::rx90};
+  for (int k = 0; k < 7; ++k)
+    EXPECT_EQ(static_cast<int>(panda.joint(k).rotation), static_cast<int>(panda_expected[k])) << "Panda joint " << k + 1;
+}
+
 TEST(chain, FixedSizeAndRunTimeLoopsGiveTheSameBits) {
   // the claim of ChainKernels (the same arithmetic in both forms), not an accuracy check
-  for (int n : {2, 7, 12}) {
-    const Chain c = to_chain(random_chain(n, {1}, 300 + n));
+  for (int n : {2, 7, 12, -12}) {  // -12: the 12 joints of every JointRotation shape
+    const Chain c = n > 0 ? to_chain(random_chain(n, {1}, 300 + n)) : to_chain(random_chain(12, {9}, 107, true));
+    n = std::abs(n);
     const ChainModel a(c, {ChainKernels::fixed_size}), b(c, {ChainKernels::run_time});
     ChainWorkspace ws;
     std::mt19937_64 rng(n);

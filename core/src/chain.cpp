@@ -13,6 +13,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -21,6 +22,7 @@
 
 namespace smctune {
 
+using chain_detail::JointRotation;
 using chain_detail::M3;
 using chain_detail::S3;
 using chain_detail::V3;
@@ -103,28 +105,82 @@ void check_size(const char* function, const char* what, const VecN& v, int n) {
 
 // ---- joint transforms of q ----------------------------------------------------------------
 
-/// R_k and p_k of every joint at q, into the workspace.
-template <int N>
+/// cos q_k, sin q_k of every revolute joint and p_k of every joint at q, into the workspace, and R_k
+/// for every joint if `all_rotations` (kinematics), else only for those of JointRotation::general.
+template <int N, bool all_rotations = false>
 inline void update_transforms(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
   const int n = N > 0 ? N : model.dof();
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
     const M3& F = J.F;
-    M3& R = ws.R[static_cast<std::size_t>(k)];
+    const auto i = static_cast<std::size_t>(k);
+    M3& R = ws.R[i];
     if (J.revolute != 0) {
       double s, c;
       detail::fast_sincos(q[k], s, c);
-      for (int i = 0; i < 3; ++i) {  // F Rz(q): columns c F0 + s F1, -s F0 + c F1, F2
-        R.m[i][0] = c * F.m[i][0] + s * F.m[i][1];
-        R.m[i][1] = c * F.m[i][1] - s * F.m[i][0];
-        R.m[i][2] = F.m[i][2];
+      ws.cos_q[i] = c;
+      ws.sin_q[i] = s;
+      if (all_rotations || J.rotation == JointRotation::general) {
+        for (int r = 0; r < 3; ++r) {  // F Rz(q): columns c F0 + s F1, -s F0 + c F1, F2
+          R.m[r][0] = c * F.m[r][0] + s * F.m[r][1];
+          R.m[r][1] = c * F.m[r][1] - s * F.m[r][0];
+          R.m[r][2] = F.m[r][2];
+        }
       }
-      ws.p[static_cast<std::size_t>(k)] = J.p;
+      ws.p[i] = J.p;
     } else {
       R = F;
-      ws.p[static_cast<std::size_t>(k)] = J.p + q[k] * V3{F.m[0][2], F.m[1][2], F.m[2][2]};
+      ws.p[i] = J.p + q[k] * V3{F.m[0][2], F.m[1][2], F.m[2][2]};
     }
+  }
+}
+
+// ---- the joint rotation R_k = F_k Rz(q_k), by its shape ------------------------------------
+// For F = Rx(0), Rx(pi/2), Rx(pi), Rx(3 pi/2): R v = Rx (Rz v) and R' v = Rz' (Rx' v), where Rx
+// only swaps and negates coordinates. The results equal the 3x3 products' bits (the dropped terms
+// are products with an exact 0).
+
+/// R_k^T v: a vector of frame k-1 in frame k.
+inline V3 rotate_t(const ChainModel::Joint& J, const ChainWorkspace& ws, std::size_t k, const V3& v) {
+  V3 u;  // Rx' v
+  switch (J.rotation) {
+    case JointRotation::rx0: u = v; break;
+    case JointRotation::rx90: u = {v.x, v.z, -v.y}; break;
+    case JointRotation::rx180: u = {v.x, -v.y, -v.z}; break;
+    case JointRotation::rx270: u = {v.x, -v.z, v.y}; break;
+    default: return mul_t(ws.R[k], v);
+  }
+  const double c = ws.cos_q[k], s = ws.sin_q[k];
+  return {c * u.x + s * u.y, c * u.y - s * u.x, u.z};
+}
+
+/// R_k v: a vector of frame k in frame k-1.
+inline V3 rotate(const ChainModel::Joint& J, const ChainWorkspace& ws, std::size_t k, const V3& v) {
+  if (J.rotation == JointRotation::general) return mul(ws.R[k], v);
+  const double c = ws.cos_q[k], s = ws.sin_q[k];
+  const V3 u{c * v.x - s * v.y, s * v.x + c * v.y, v.z};  // Rz v
+  switch (J.rotation) {
+    case JointRotation::rx90: return {u.x, -u.z, u.y};
+    case JointRotation::rx180: return {u.x, -u.y, -u.z};
+    case JointRotation::rx270: return {u.x, u.z, -u.y};
+    default: return u;
+  }
+}
+
+/// R_k S R_k^T: a symmetric tensor of frame k in frame k-1.
+inline S3 conjugate(const ChainModel::Joint& J, const ChainWorkspace& ws, std::size_t k, const S3& S) {
+  if (J.rotation == JointRotation::general) return conjugate(ws.R[k], S);
+  const double c = ws.cos_q[k], s = ws.sin_q[k];
+  // A = Rz S (first two rows), T = A Rz'
+  const double a00 = c * S.xx - s * S.xy, a01 = c * S.xy - s * S.yy;
+  const double a10 = s * S.xx + c * S.xy, a11 = s * S.xy + c * S.yy;
+  const S3 T{c * a00 - s * a01, s * a10 + c * a11, S.zz, s * a00 + c * a01, c * S.xz - s * S.yz, s * S.xz + c * S.yz};
+  switch (J.rotation) {  // Rx T Rx'
+    case JointRotation::rx90: return {T.xx, T.zz, T.yy, -T.xz, T.xy, -T.yz};
+    case JointRotation::rx180: return {T.xx, T.yy, T.zz, -T.xy, -T.xz, T.yz};
+    case JointRotation::rx270: return {T.xx, T.zz, T.yy, T.xz, -T.xy, -T.yz};
+    default: return T;
   }
 }
 
@@ -142,16 +198,16 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
-    const M3& R = ws.R[static_cast<std::size_t>(k)];
-    const V3& p = ws.p[static_cast<std::size_t>(k)];
+    const auto i = static_cast<std::size_t>(k);
+    const V3& p = ws.p[i];
     // acceleration of O_k in frame k-1, then everything in frame k
     V3 a = vd;
     if (with_velocity || with_accel) a += cross(wd, p);
     if (with_velocity) a += cross(w, cross(w, p));
-    vd = mul_t(R, a);
+    vd = rotate_t(J, ws, i, a);
     if (with_velocity || with_accel) {
-      const V3 wk = mul_t(R, w);
-      wd = mul_t(R, wd);
+      const V3 wk = rotate_t(J, ws, i, w);
+      wd = rotate_t(J, ws, i, wd);
       w = wk;
       if (with_velocity) {
         const double rate = dq[k];
@@ -181,9 +237,10 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
 #pragma GCC unroll 12
   for (int k = n - 1; k >= 0; --k) {
     if (k < n - 1) {  // the force of link k+1 on link k, moved into frame k about O_k
-      const M3& R = ws.R[static_cast<std::size_t>(k + 1)];
-      f = mul(R, f);
-      m = mul(R, m) + cross(ws.p[static_cast<std::size_t>(k + 1)], f);
+      const auto i = static_cast<std::size_t>(k + 1);
+      const ChainModel::Joint& Jn = model.joint(k + 1);
+      f = rotate(Jn, ws, i, f);
+      m = rotate(Jn, ws, i, m) + cross(ws.p[i], f);
     }
     f += F[k];
     m += Nm[k];
@@ -211,11 +268,12 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
     ch[k] = J.h;
     cI[k] = J.I;
     if (k == n - 1) continue;
-    const M3& R = ws.R[static_cast<std::size_t>(k + 1)];
-    const V3& p = ws.p[static_cast<std::size_t>(k + 1)];
+    const auto i = static_cast<std::size_t>(k + 1);
+    const ChainModel::Joint& Jn = model.joint(k + 1);
+    const V3& p = ws.p[i];
     const double m = cm[k + 1];
-    const V3 h = mul(R, ch[k + 1]);
-    const S3 C = conjugate(R, cI[k + 1]);
+    const V3 h = rotate(Jn, ws, i, ch[k + 1]);
+    const S3 C = conjugate(Jn, ws, i, cI[k + 1]);
     // parallel axes from O_{k+1} to O_k = O_{k+1} - p:
     //   I_k = I_{k+1} + (2 p.h + m p.p) 1 - (h p' + p h') - m p p'
     const double diag = 2 * dot(p, h) + m * dot(p, p);
@@ -239,9 +297,10 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
     V3 m{r * cI[k].xz + t * ch[k].y, r * cI[k].yz - t * ch[k].x, r * cI[k].zz};
     M(k, k) = r * m.z + t * f.z + Jk.armature;
     for (int j = k - 1; j >= 0; --j) {
-      const M3& R = ws.R[static_cast<std::size_t>(j + 1)];
-      f = mul(R, f);
-      m = mul(R, m) + cross(ws.p[static_cast<std::size_t>(j + 1)], f);
+      const auto i = static_cast<std::size_t>(j + 1);
+      const ChainModel::Joint& Jn = model.joint(j + 1);
+      f = rotate(Jn, ws, i, f);
+      m = rotate(Jn, ws, i, m) + cross(ws.p[i], f);
       const ChainModel::Joint& Jj = model.joint(j);
       M(j, k) = M(k, j) = Jj.revolute * m.z + Jj.prismatic * f.z;
     }
@@ -291,9 +350,9 @@ double kinetic(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
-    const M3& R = ws.R[static_cast<std::size_t>(k)];
-    v = mul_t(R, v + cross(w, ws.p[static_cast<std::size_t>(k)]));
-    w = mul_t(R, w);
+    const auto i = static_cast<std::size_t>(k);
+    v = rotate_t(J, ws, i, v + cross(w, ws.p[i]));
+    w = rotate_t(J, ws, i, w);
     w.z += J.revolute * dq[k];
     v.z += J.prismatic * dq[k];
     // 1/2 m v.v + v.(w x h) + 1/2 w.I w, and the rotor's 1/2 armature dq^2
@@ -445,6 +504,22 @@ ChainModel::ChainModel(Chain chain, Options options) : chain_(std::move(chain)),
     J.F = m3(Q_prev.transpose() * C.origin.linear() * J.Q);
     J.p = v3(Q_prev.transpose() * C.origin.translation());
     J.revolute = C.type == JointType::revolute ? 1.0 : 0.0;
+    J.rotation = JointRotation::general;
+    if (C.type == JointType::revolute) {
+      // an F within 1e-15 of Rx(0), Rx(pi/2), Rx(pi) or Rx(3 pi/2) (the rounding of a URDF's
+      // rpy = pi/2 leaves entries of 6e-17) is taken by the dynamics kernels as exactly that
+      // rotation, so that they skip its zeros; the kinematics keep F as given (their bits unchanged)
+      const Mat3 F = mat3(J.F);
+      const std::pair<JointRotation, Mat3> shapes[] = {
+          {JointRotation::rx0, (Mat3() << 1, 0, 0, 0, 1, 0, 0, 0, 1).finished()},
+          {JointRotation::rx90, (Mat3() << 1, 0, 0, 0, 0, -1, 0, 1, 0).finished()},
+          {JointRotation::rx180, (Mat3() << 1, 0, 0, 0, -1, 0, 0, 0, -1).finished()},
+          {JointRotation::rx270, (Mat3() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished()}};
+      for (const auto& [shape, Rx] : shapes)
+        if ((F - Rx).cwiseAbs().maxCoeff() <= 1e-15) {
+          J.rotation = shape;
+        }
+    }
     J.prismatic = 1.0 - J.revolute;
     J.armature = C.armature;
     const ChainInertial& in = C.inertial;
@@ -517,7 +592,7 @@ Chain chain_from_dh(const RobotParams& params) {
 
 void forward_kinematics(const ChainModel& model, ChainWorkspace& ws, const VecN& q, ChainFrames& out) {
   check_size("forward_kinematics", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
@@ -534,7 +609,7 @@ void forward_kinematics(const ChainModel& model, ChainWorkspace& ws, const VecN&
 
 Pose tool_pose(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
   check_size("tool_pose", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
@@ -544,7 +619,7 @@ Pose tool_pose(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
 
 void geometric_jacobian(const ChainModel& model, ChainWorkspace& ws, const VecN& q, JacobianN& J) {
   check_size("geometric_jacobian", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
@@ -674,7 +749,7 @@ double kinetic_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q
 
 double potential_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
   check_size("potential_energy", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);

@@ -96,6 +96,11 @@ struct M3 {
 struct S3 {
   double xx, yy, zz, xy, xz, yz;
 };
+/// The shape of a joint transform R = F Rz(q), chosen when the model is compiled: F is one of the
+/// exact rotations Rx(0), Rx(pi/2), Rx(pi), Rx(3 pi/2) (a DH-like origin, as every shipped arm's
+/// joints except the iiwa's Rz(pi) Rx(pi/2) ones have), so R applies as Rz(q) and a signed swap of
+/// two coordinates; or it is any other rotation (and every prismatic joint), applied as a 3x3 matrix.
+enum class JointRotation : unsigned char { general, rx0, rx90, rx180, rx270 };
 }  // namespace chain_detail
 
 /// Which loops the kernels run (ChainModel::Options::kernels; docs/CHAIN.md has the measurement).
@@ -125,6 +130,9 @@ class ChainModel {
   /// Per-joint constants the kernels read (kernel frames; index k = joint k+1).
   struct Joint {
     chain_detail::M3 F;           ///< rotation of kernel frame k at q = 0 in kernel frame k-1
+    /// The shape of F: revolute joints whose F is within 1e-15 of an Rx(multiple of pi/2), which
+    /// the dynamics kernels then take exactly (the kinematics use F); general otherwise.
+    chain_detail::JointRotation rotation = chain_detail::JointRotation::general;
     chain_detail::V3 p;           ///< origin of frame k at q = 0, kernel frame k-1 coordinates [m]
     double revolute = 1;          ///< 1 for a revolute joint, 0 for a prismatic one
     double prismatic = 0;         ///< 1 - revolute
@@ -157,7 +165,10 @@ class ChainModel {
 
 /// Per-thread scratch for the chain kernels. Create one per thread and reuse it; it is not shared.
 struct ChainWorkspace {
-  std::array<chain_detail::M3, kMaxJoints> R{};  ///< kernel frame k in frame k-1 at the current q
+  /// kernel frame k in frame k-1 at the current q (the dynamics kernels fill it only for joints of
+  /// JointRotation::general; they turn the others by cos_q, sin_q)
+  std::array<chain_detail::M3, kMaxJoints> R{};
+  std::array<double, kMaxJoints> cos_q{}, sin_q{};  ///< cos, sin of q_k (revolute joints) at the current q
   std::array<chain_detail::V3, kMaxJoints> p{};  ///< origin of frame k in frame k-1 at the current q [m]
   MatN M = MatN::Zero(kMaxJoints, kMaxJoints);   ///< mass matrix (forward dynamics, kinetic energy)
   VecN bias = VecN::Zero(kMaxJoints);            ///< C dq + G (forward dynamics)
