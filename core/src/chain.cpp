@@ -138,49 +138,73 @@ inline void update_transforms(const ChainModel& model, ChainWorkspace& ws, const
 
 // ---- the joint rotation R_k = F_k Rz(q_k), by its shape ------------------------------------
 // For F = Rx(0), Rx(pi/2), Rx(pi), Rx(3 pi/2): R v = Rx (Rz v) and R' v = Rz' (Rx' v), where Rx
-// only swaps and negates coordinates. The results equal the 3x3 products' bits (the dropped terms
-// are products with an exact 0).
+// only swaps and negates coordinates. A kernel dispatches on the shape once per joint (by_shape) and
+// turns every vector of that joint with the shape's code.
 
-/// R_k^T v: a vector of frame k-1 in frame k.
-inline V3 rotate_t(const ChainModel::Joint& J, const ChainWorkspace& ws, std::size_t k, const V3& v) {
-  V3 u;  // Rx' v
-  switch (J.rotation) {
-    case JointRotation::rx0: u = v; break;
-    case JointRotation::rx90: u = {v.x, v.z, -v.y}; break;
-    case JointRotation::rx180: u = {v.x, -v.y, -v.z}; break;
-    case JointRotation::rx270: u = {v.x, -v.z, v.y}; break;
-    default: return mul_t(ws.R[k], v);
-  }
-  const double c = ws.cos_q[k], s = ws.sin_q[k];
-  return {c * u.x + s * u.y, c * u.y - s * u.x, u.z};
-}
+/// One joint's rotation at the current q: R (read for general joints only), cos q, sin q.
+struct Turn {
+  const M3& R;
+  double c, s;
+  Turn(const ChainWorkspace& ws, std::size_t k) : R(ws.R[k]), c(ws.cos_q[k]), s(ws.sin_q[k]) {}
+};
 
-/// R_k v: a vector of frame k in frame k-1.
-inline V3 rotate(const ChainModel::Joint& J, const ChainWorkspace& ws, std::size_t k, const V3& v) {
-  if (J.rotation == JointRotation::general) return mul(ws.R[k], v);
-  const double c = ws.cos_q[k], s = ws.sin_q[k];
-  const V3 u{c * v.x - s * v.y, s * v.x + c * v.y, v.z};  // Rz v
-  switch (J.rotation) {
-    case JointRotation::rx90: return {u.x, -u.z, u.y};
-    case JointRotation::rx180: return {u.x, -u.y, -u.z};
-    case JointRotation::rx270: return {u.x, u.z, -u.y};
-    default: return u;
+/// R v: a vector of frame k in frame k-1.
+template <JointRotation shape>
+inline V3 turn(const Turn& T, const V3& v) {
+  if constexpr (shape == JointRotation::general) {
+    return mul(T.R, v);
+  } else {
+    const V3 u{T.c * v.x - T.s * v.y, T.s * v.x + T.c * v.y, v.z};  // Rz v
+    if constexpr (shape == JointRotation::rx90) return {u.x, -u.z, u.y};
+    if constexpr (shape == JointRotation::rx180) return {u.x, -u.y, -u.z};
+    if constexpr (shape == JointRotation::rx270) return {u.x, u.z, -u.y};
+    return u;
   }
 }
 
-/// R_k S R_k^T: a symmetric tensor of frame k in frame k-1.
-inline S3 conjugate(const ChainModel::Joint& J, const ChainWorkspace& ws, std::size_t k, const S3& S) {
-  if (J.rotation == JointRotation::general) return conjugate(ws.R[k], S);
-  const double c = ws.cos_q[k], s = ws.sin_q[k];
-  // A = Rz S (first two rows), T = A Rz'
-  const double a00 = c * S.xx - s * S.xy, a01 = c * S.xy - s * S.yy;
-  const double a10 = s * S.xx + c * S.xy, a11 = s * S.xy + c * S.yy;
-  const S3 T{c * a00 - s * a01, s * a10 + c * a11, S.zz, s * a00 + c * a01, c * S.xz - s * S.yz, s * S.xz + c * S.yz};
-  switch (J.rotation) {  // Rx T Rx'
-    case JointRotation::rx90: return {T.xx, T.zz, T.yy, -T.xz, T.xy, -T.yz};
-    case JointRotation::rx180: return {T.xx, T.yy, T.zz, -T.xy, -T.xz, T.yz};
-    case JointRotation::rx270: return {T.xx, T.zz, T.yy, T.xz, -T.xy, -T.yz};
-    default: return T;
+/// R' v: a vector of frame k-1 in frame k.
+template <JointRotation shape>
+inline V3 turn_t(const Turn& T, const V3& v) {
+  if constexpr (shape == JointRotation::general) {
+    return mul_t(T.R, v);
+  } else {
+    V3 u = v;  // Rx' v
+    if constexpr (shape == JointRotation::rx90) u = {v.x, v.z, -v.y};
+    if constexpr (shape == JointRotation::rx180) u = {v.x, -v.y, -v.z};
+    if constexpr (shape == JointRotation::rx270) u = {v.x, -v.z, v.y};
+    return {T.c * u.x + T.s * u.y, T.c * u.y - T.s * u.x, u.z};
+  }
+}
+
+/// R S R': a symmetric tensor of frame k in frame k-1.
+template <JointRotation shape>
+inline S3 turn(const Turn& R, const S3& S) {
+  if constexpr (shape == JointRotation::general) {
+    return conjugate(R.R, S);
+  } else {
+    const double c = R.c, s = R.s;
+    // A = Rz S (first two rows), T = A Rz'
+    const double a00 = c * S.xx - s * S.xy, a01 = c * S.xy - s * S.yy;
+    const double a10 = s * S.xx + c * S.xy, a11 = s * S.xy + c * S.yy;
+    const S3 T{c * a00 - s * a01, s * a10 + c * a11, S.zz, s * a00 + c * a01, c * S.xz - s * S.yz, s * S.xz + c * S.yz};
+    // Rx T Rx'
+    if constexpr (shape == JointRotation::rx90) return {T.xx, T.zz, T.yy, -T.xz, T.xy, -T.yz};
+    if constexpr (shape == JointRotation::rx180) return {T.xx, T.yy, T.zz, -T.xy, -T.xz, T.yz};
+    if constexpr (shape == JointRotation::rx270) return {T.xx, T.zz, T.yy, T.xz, -T.xy, -T.yz};
+    return T;
+  }
+}
+
+/// Calls body(std::integral_constant<JointRotation, shape>) for the joint's shape.
+template <class Body>
+inline void by_shape(const ChainModel::Joint& J, Body&& body) {
+  using std::integral_constant;
+  switch (J.rotation) {
+    case JointRotation::rx0: body(integral_constant<JointRotation, JointRotation::rx0>{}); break;
+    case JointRotation::rx90: body(integral_constant<JointRotation, JointRotation::rx90>{}); break;
+    case JointRotation::rx180: body(integral_constant<JointRotation, JointRotation::rx180>{}); break;
+    case JointRotation::rx270: body(integral_constant<JointRotation, JointRotation::rx270>{}); break;
+    default: body(integral_constant<JointRotation, JointRotation::general>{}); break;
   }
 }
 
@@ -204,10 +228,16 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
     V3 a = vd;
     if (with_velocity || with_accel) a += cross(wd, p);
     if (with_velocity) a += cross(w, cross(w, p));
-    vd = rotate_t(J, ws, i, a);
+    const Turn T(ws, i);
+    V3 wk = w;
+    by_shape(J, [&](auto shape) {
+      vd = turn_t<decltype(shape)::value>(T, a);
+      if (with_velocity || with_accel) {
+        wk = turn_t<decltype(shape)::value>(T, w);
+        wd = turn_t<decltype(shape)::value>(T, wd);
+      }
+    });
     if (with_velocity || with_accel) {
-      const V3 wk = rotate_t(J, ws, i, w);
-      wd = rotate_t(J, ws, i, wd);
       w = wk;
       if (with_velocity) {
         const double rate = dq[k];
@@ -238,9 +268,11 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
   for (int k = n - 1; k >= 0; --k) {
     if (k < n - 1) {  // the force of link k+1 on link k, moved into frame k about O_k
       const auto i = static_cast<std::size_t>(k + 1);
-      const ChainModel::Joint& Jn = model.joint(k + 1);
-      f = rotate(Jn, ws, i, f);
-      m = rotate(Jn, ws, i, m) + cross(ws.p[i], f);
+      const Turn T(ws, i);
+      by_shape(model.joint(k + 1), [&](auto shape) {
+        f = turn<decltype(shape)::value>(T, f);
+        m = turn<decltype(shape)::value>(T, m) + cross(ws.p[i], f);
+      });
     }
     f += F[k];
     m += Nm[k];
@@ -272,8 +304,13 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
     const ChainModel::Joint& Jn = model.joint(k + 1);
     const V3& p = ws.p[i];
     const double m = cm[k + 1];
-    const V3 h = rotate(Jn, ws, i, ch[k + 1]);
-    const S3 C = conjugate(Jn, ws, i, cI[k + 1]);
+    const Turn Tn(ws, i);
+    V3 h;
+    S3 C;
+    by_shape(Jn, [&](auto shape) {
+      h = turn<decltype(shape)::value>(Tn, ch[k + 1]);
+      C = turn<decltype(shape)::value>(Tn, cI[k + 1]);
+    });
     // parallel axes from O_{k+1} to O_k = O_{k+1} - p:
     //   I_k = I_{k+1} + (2 p.h + m p.p) 1 - (h p' + p h') - m p p'
     const double diag = 2 * dot(p, h) + m * dot(p, p);
@@ -287,23 +324,33 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
     cm[k] += m;
     ch[k] += h + m * p;
   }
+  // column k: the momentum (f, m) of the composite body k.. for a unit rate of joint k (about O_k,
+  // frame k), then moved towards the base one joint at a time; M_jk is its joint-j component.
+  // revolute (w = e_z): f = e_z x h, m = I e_z; prismatic (v = e_z): f = m e_z, m = h x e_z
+  V3 f[kMaxJoints], m[kMaxJoints];
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& Jk = model.joint(k);
-    // momentum of the composite body k.. for a unit rate of joint k (about O_k, frame k):
-    // revolute (w = e_z): P = e_z x h, L = I e_z; prismatic (v = e_z): P = m e_z, L = h x e_z
     const double r = Jk.revolute, t = Jk.prismatic;
-    V3 f{-r * ch[k].y, r * ch[k].x, t * cm[k]};
-    V3 m{r * cI[k].xz + t * ch[k].y, r * cI[k].yz - t * ch[k].x, r * cI[k].zz};
-    M(k, k) = r * m.z + t * f.z + Jk.armature;
-    for (int j = k - 1; j >= 0; --j) {
-      const auto i = static_cast<std::size_t>(j + 1);
-      const ChainModel::Joint& Jn = model.joint(j + 1);
-      f = rotate(Jn, ws, i, f);
-      m = rotate(Jn, ws, i, m) + cross(ws.p[i], f);
-      const ChainModel::Joint& Jj = model.joint(j);
-      M(j, k) = M(k, j) = Jj.revolute * m.z + Jj.prismatic * f.z;
-    }
+    f[k] = {-r * ch[k].y, r * ch[k].x, t * cm[k]};
+    m[k] = {r * cI[k].xz + t * ch[k].y, r * cI[k].yz - t * ch[k].x, r * cI[k].zz};
+    M(k, k) = r * m[k].z + t * f[k].z + Jk.armature;
+  }
+  // row by row from the tip, so that each joint's rotation is dispatched once for all columns
+#pragma GCC unroll 12
+  for (int j = n - 2; j >= 0; --j) {
+    const auto i = static_cast<std::size_t>(j + 1);
+    const Turn T(ws, i);
+    const V3& p = ws.p[i];
+    const ChainModel::Joint& Jj = model.joint(j);
+    by_shape(model.joint(j + 1), [&](auto shape) {
+#pragma GCC unroll 12
+      for (int k = j + 1; k < n; ++k) {
+        f[k] = turn<decltype(shape)::value>(T, f[k]);
+        m[k] = turn<decltype(shape)::value>(T, m[k]) + cross(p, f[k]);
+        M(j, k) = M(k, j) = Jj.revolute * m[k].z + Jj.prismatic * f[k].z;
+      }
+    });
   }
 }
 
@@ -351,8 +398,12 @@ double kinetic(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
     const auto i = static_cast<std::size_t>(k);
-    v = rotate_t(J, ws, i, v + cross(w, ws.p[i]));
-    w = rotate_t(J, ws, i, w);
+    const Turn Tk(ws, i);
+    const V3 a = v + cross(w, ws.p[i]);
+    by_shape(J, [&](auto shape) {
+      v = turn_t<decltype(shape)::value>(Tk, a);
+      w = turn_t<decltype(shape)::value>(Tk, w);
+    });
     w.z += J.revolute * dq[k];
     v.z += J.prismatic * dq[k];
     // 1/2 m v.v + v.(w x h) + 1/2 w.I w, and the rotor's 1/2 armature dq^2
