@@ -229,28 +229,36 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
     if (with_velocity || with_accel) a += cross(wd, p);
     if (with_velocity) a += cross(w, cross(w, p));
     const Turn T(ws, i);
-    V3 wk = w;
     by_shape(J, [&](auto shape) {
+      // a joint of a shape other than general is revolute: its type's terms are left out
+      constexpr bool revolute_only = decltype(shape)::value != JointRotation::general;
       vd = turn_t<decltype(shape)::value>(T, a);
       if (with_velocity || with_accel) {
-        wk = turn_t<decltype(shape)::value>(T, w);
+        const V3 wk = turn_t<decltype(shape)::value>(T, w);
         wd = turn_t<decltype(shape)::value>(T, wd);
+        w = wk;
+        if (with_velocity && revolute_only) {
+          const double rate = dq[k];
+          w.z += rate;
+          wd.x += rate * wk.y;  // wk x (e_z rate)
+          wd.y -= rate * wk.x;
+        } else if (with_velocity) {
+          const double rate = dq[k];
+          w.z += J.revolute * rate;
+          wd.x += J.revolute * rate * wk.y;
+          wd.y -= J.revolute * rate * wk.x;
+          vd.x += J.prismatic * 2 * rate * wk.y;  // Coriolis 2 w x (e_z rate)
+          vd.y -= J.prismatic * 2 * rate * wk.x;
+        }
+        if (with_accel && revolute_only) {
+          wd.z += qdd[k];
+        } else if (with_accel) {
+          wd.z += J.revolute * qdd[k];
+          vd.z += J.prismatic * qdd[k];
+        }
       }
     });
     if (with_velocity || with_accel) {
-      w = wk;
-      if (with_velocity) {
-        const double rate = dq[k];
-        w.z += J.revolute * rate;
-        wd.x += J.revolute * rate * wk.y;  // wk x (e_z rate)
-        wd.y -= J.revolute * rate * wk.x;
-        vd.x += J.prismatic * 2 * rate * wk.y;  // Coriolis 2 w x (e_z rate)
-        vd.y -= J.prismatic * 2 * rate * wk.x;
-      }
-      if (with_accel) {
-        wd.z += J.revolute * qdd[k];
-        vd.z += J.prismatic * qdd[k];
-      }
       F[k] = J.mass * vd + cross(wd, J.h);
       Nm[k] = mul(J.I, wd) + cross(J.h, vd);
       if (with_velocity) {
@@ -277,7 +285,7 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
     f += F[k];
     m += Nm[k];
     const ChainModel::Joint& J = model.joint(k);
-    tau[k] = J.revolute * m.z + J.prismatic * f.z;
+    tau[k] = J.prismatic != 0 ? f.z : m.z;
     if (with_accel) tau[k] += J.armature * qdd[k];
   }
   return tau;
@@ -348,43 +356,51 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
       for (int k = j + 1; k < n; ++k) {
         f[k] = turn<decltype(shape)::value>(T, f[k]);
         m[k] = turn<decltype(shape)::value>(T, m[k]) + cross(p, f[k]);
-        M(j, k) = M(k, j) = Jj.revolute * m[k].z + Jj.prismatic * f[k].z;
+        M(j, k) = M(k, j) = Jj.prismatic != 0 ? f[k].z : m[k].z;
       }
     });
   }
 }
 
-/// x = M^-1 b by a Cholesky factorisation M = L L' (M is positive definite for every valid chain),
-/// with L in `scratch`.
+/// M = L D L' (L unit lower triangular, D diagonal; M is positive definite for every valid chain),
+/// without square roots: below the diagonal L, above it the unscaled L D (L[j][i] = L_ij D_j), on
+/// it 1/D. Reads M's lower triangle only.
 template <int N>
-void llt_solve(const MatN& M, VecN& b, double (&L)[kMaxJoints][kMaxJoints]) {
+void ldlt_factor(const MatN& M, double (&L)[kMaxJoints][kMaxJoints]) {
   const int n = N > 0 ? N : static_cast<int>(M.rows());
   if (n > kMaxJoints) __builtin_unreachable();
-  double inv_diag[kMaxJoints];
 #pragma GCC unroll 12
   for (int j = 0; j < n; ++j) {
     double d = M(j, j);
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[k][j];
     assert(d > 0);
-    const double inv = 1.0 / std::sqrt(d);
-    inv_diag[j] = inv;
+    const double inv = 1.0 / d;
+    L[j][j] = inv;
     for (int i = j + 1; i < n; ++i) {
-      double x = M(i, j);
-      for (int k = 0; k < j; ++k) x -= L[i][k] * L[j][k];
-      L[i][j] = x * inv;
+      double y = M(i, j);
+      for (int k = 0; k < j; ++k) y -= L[i][k] * L[k][j];
+      L[j][i] = y;
+      L[i][j] = y * inv;
     }
   }
+}
+
+/// b := M^-1 b with M's factor from ldlt_factor.
+template <int N>
+void ldlt_solve(const double (&L)[kMaxJoints][kMaxJoints], VecN& b) {
+  const int n = N > 0 ? N : static_cast<int>(b.size());
+  if (n > kMaxJoints) __builtin_unreachable();
 #pragma GCC unroll 12
-  for (int i = 0; i < n; ++i) {  // L y = b
+  for (int i = 0; i < n; ++i) {  // L z = b
     double x = b[i];
     for (int k = 0; k < i; ++k) x -= L[i][k] * b[k];
-    b[i] = x * inv_diag[i];
+    b[i] = x;
   }
 #pragma GCC unroll 12
-  for (int i = n - 1; i >= 0; --i) {  // L' x = y
-    double x = b[i];
+  for (int i = n - 1; i >= 0; --i) {  // L' x = D^-1 z
+    double x = b[i] * L[i][i];
     for (int k = i + 1; k < n; ++k) x -= L[k][i] * b[k];
-    b[i] = x * inv_diag[i];
+    b[i] = x;
   }
 }
 
@@ -771,8 +787,9 @@ VecN forward_dynamics(const ChainModel& model, ChainWorkspace& ws, const VecN& q
     constexpr int N = decltype(size)::value;
     update_transforms<N>(model, ws, q);
     crba<N>(model, ws, ws.M);
+    ldlt_factor<N>(ws.M, ws.L);  // before the RNEA, so that its instructions overlap the divisions
     ws.bias = tau - rnea<N, true, false>(model, ws, dq, dq, true);
-    llt_solve<N>(ws.M, ws.bias, ws.L);
+    ldlt_solve<N>(ws.L, ws.bias);
     return ws.bias;
   });
 }
@@ -783,7 +800,8 @@ VecN forward_dynamics_from_terms(const ChainModel& model, ChainWorkspace& ws, co
   return dispatch(model, [&](auto size) {
     constexpr int N = decltype(size)::value;
     ws.bias = tau - nle;
-    llt_solve<N>(M, ws.bias, ws.L);
+    ldlt_factor<N>(M, ws.L);
+    ldlt_solve<N>(ws.L, ws.bias);
     return ws.bias;
   });
 }
