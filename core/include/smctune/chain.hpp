@@ -172,7 +172,7 @@ struct ChainWorkspace {
   std::array<chain_detail::V3, kMaxJoints> p{};  ///< origin of frame k in frame k-1 at the current q [m]
   MatN M = MatN::Zero(kMaxJoints, kMaxJoints);   ///< mass matrix (forward dynamics, kinetic energy)
   VecN bias = VecN::Zero(kMaxJoints);            ///< C dq + G (forward dynamics)
-  double L[kMaxJoints][kMaxJoints];              ///< Cholesky factor of M (forward dynamics)
+  double L[kMaxJoints][kMaxJoints];              ///< L D L' factor of M (forward dynamics)
 };
 
 /// Pose of every link frame and of the tool in the base frame.
@@ -210,8 +210,8 @@ MatN mass_matrix(const ChainModel& model, ChainWorkspace& ws, const VecN& q);
 /// M(q) and C(q,dq) dq + G(q) in one call (the joint transforms of q are shared).
 void mass_matrix_and_nonlinear_effects(const ChainModel& model, ChainWorkspace& ws, const VecN& q,
                                        const VecN& dq, MatN& M, VecN& nle);
-/// Forward dynamics: qdd = M(q)^-1 (tau - C(q,dq) dq - G(q)), by CRBA, RNEA and a Cholesky (LLT)
-/// factorisation of M in the workspace (fixed capacity, unrolled for the chain's n).
+/// Forward dynamics: qdd = M(q)^-1 (tau - C(q,dq) dq - G(q)), by CRBA, RNEA and an L D L'
+/// factorisation of M (no square roots) in the workspace (fixed capacity, unrolled for the chain's n).
 VecN forward_dynamics(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq,
                       const VecN& tau);
 
