@@ -13,6 +13,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -21,6 +22,7 @@
 
 namespace smctune {
 
+using chain_detail::JointRotation;
 using chain_detail::M3;
 using chain_detail::S3;
 using chain_detail::V3;
@@ -103,28 +105,106 @@ void check_size(const char* function, const char* what, const VecN& v, int n) {
 
 // ---- joint transforms of q ----------------------------------------------------------------
 
-/// R_k and p_k of every joint at q, into the workspace.
-template <int N>
+/// cos q_k, sin q_k of every revolute joint and p_k of every joint at q, into the workspace, and R_k
+/// for every joint if `all_rotations` (kinematics), else only for those of JointRotation::general.
+template <int N, bool all_rotations = false>
 inline void update_transforms(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
   const int n = N > 0 ? N : model.dof();
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
     const M3& F = J.F;
-    M3& R = ws.R[static_cast<std::size_t>(k)];
+    const auto i = static_cast<std::size_t>(k);
+    M3& R = ws.R[i];
     if (J.revolute != 0) {
       double s, c;
       detail::fast_sincos(q[k], s, c);
-      for (int i = 0; i < 3; ++i) {  // F Rz(q): columns c F0 + s F1, -s F0 + c F1, F2
-        R.m[i][0] = c * F.m[i][0] + s * F.m[i][1];
-        R.m[i][1] = c * F.m[i][1] - s * F.m[i][0];
-        R.m[i][2] = F.m[i][2];
+      ws.cos_q[i] = c;
+      ws.sin_q[i] = s;
+      if (all_rotations || J.rotation == JointRotation::general) {
+        for (int r = 0; r < 3; ++r) {  // F Rz(q): columns c F0 + s F1, -s F0 + c F1, F2
+          R.m[r][0] = c * F.m[r][0] + s * F.m[r][1];
+          R.m[r][1] = c * F.m[r][1] - s * F.m[r][0];
+          R.m[r][2] = F.m[r][2];
+        }
       }
-      ws.p[static_cast<std::size_t>(k)] = J.p;
+      ws.p[i] = J.p;
     } else {
       R = F;
-      ws.p[static_cast<std::size_t>(k)] = J.p + q[k] * V3{F.m[0][2], F.m[1][2], F.m[2][2]};
+      ws.p[i] = J.p + q[k] * V3{F.m[0][2], F.m[1][2], F.m[2][2]};
     }
+  }
+}
+
+// ---- the joint rotation R_k = F_k Rz(q_k), by its shape ------------------------------------
+// For F = Rx(0), Rx(pi/2), Rx(pi), Rx(3 pi/2): R v = Rx (Rz v) and R' v = Rz' (Rx' v), where Rx
+// only swaps and negates coordinates. A kernel dispatches on the shape once per joint (by_shape) and
+// turns every vector of that joint with the shape's code.
+
+/// One joint's rotation at the current q: R (read for general joints only), cos q, sin q.
+struct Turn {
+  const M3& R;
+  double c, s;
+  Turn(const ChainWorkspace& ws, std::size_t k) : R(ws.R[k]), c(ws.cos_q[k]), s(ws.sin_q[k]) {}
+};
+
+/// R v: a vector of frame k in frame k-1.
+template <JointRotation shape>
+inline V3 turn(const Turn& T, const V3& v) {
+  if constexpr (shape == JointRotation::general) {
+    return mul(T.R, v);
+  } else {
+    const V3 u{T.c * v.x - T.s * v.y, T.s * v.x + T.c * v.y, v.z};  // Rz v
+    if constexpr (shape == JointRotation::rx90) return {u.x, -u.z, u.y};
+    if constexpr (shape == JointRotation::rx180) return {u.x, -u.y, -u.z};
+    if constexpr (shape == JointRotation::rx270) return {u.x, u.z, -u.y};
+    return u;
+  }
+}
+
+/// R' v: a vector of frame k-1 in frame k.
+template <JointRotation shape>
+inline V3 turn_t(const Turn& T, const V3& v) {
+  if constexpr (shape == JointRotation::general) {
+    return mul_t(T.R, v);
+  } else {
+    V3 u = v;  // Rx' v
+    if constexpr (shape == JointRotation::rx90) u = {v.x, v.z, -v.y};
+    if constexpr (shape == JointRotation::rx180) u = {v.x, -v.y, -v.z};
+    if constexpr (shape == JointRotation::rx270) u = {v.x, -v.z, v.y};
+    return {T.c * u.x + T.s * u.y, T.c * u.y - T.s * u.x, u.z};
+  }
+}
+
+/// R S R': a symmetric tensor of frame k in frame k-1.
+template <JointRotation shape>
+inline S3 turn(const Turn& R, const S3& S) {
+  if constexpr (shape == JointRotation::general) {
+    return conjugate(R.R, S);
+  } else {
+    const double c = R.c, s = R.s;
+    // A = Rz S (first two rows), T = A Rz'
+    const double a00 = c * S.xx - s * S.xy, a01 = c * S.xy - s * S.yy;
+    const double a10 = s * S.xx + c * S.xy, a11 = s * S.xy + c * S.yy;
+    const S3 T{c * a00 - s * a01, s * a10 + c * a11, S.zz, s * a00 + c * a01, c * S.xz - s * S.yz, s * S.xz + c * S.yz};
+    // Rx T Rx'
+    if constexpr (shape == JointRotation::rx90) return {T.xx, T.zz, T.yy, -T.xz, T.xy, -T.yz};
+    if constexpr (shape == JointRotation::rx180) return {T.xx, T.yy, T.zz, -T.xy, -T.xz, T.yz};
+    if constexpr (shape == JointRotation::rx270) return {T.xx, T.zz, T.yy, T.xz, -T.xy, -T.yz};
+    return T;
+  }
+}
+
+/// Calls body(std::integral_constant<JointRotation, shape>) for the joint's shape.
+template <class Body>
+inline void by_shape(const ChainModel::Joint& J, Body&& body) {
+  using std::integral_constant;
+  switch (J.rotation) {
+    case JointRotation::rx0: body(integral_constant<JointRotation, JointRotation::rx0>{}); break;
+    case JointRotation::rx90: body(integral_constant<JointRotation, JointRotation::rx90>{}); break;
+    case JointRotation::rx180: body(integral_constant<JointRotation, JointRotation::rx180>{}); break;
+    case JointRotation::rx270: body(integral_constant<JointRotation, JointRotation::rx270>{}); break;
+    default: body(integral_constant<JointRotation, JointRotation::general>{}); break;
   }
 }
 
@@ -142,29 +222,43 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
-    const M3& R = ws.R[static_cast<std::size_t>(k)];
-    const V3& p = ws.p[static_cast<std::size_t>(k)];
+    const auto i = static_cast<std::size_t>(k);
+    const V3& p = ws.p[i];
     // acceleration of O_k in frame k-1, then everything in frame k
     V3 a = vd;
     if (with_velocity || with_accel) a += cross(wd, p);
     if (with_velocity) a += cross(w, cross(w, p));
-    vd = mul_t(R, a);
+    const Turn T(ws, i);
+    by_shape(J, [&](auto shape) {
+      // a joint of a shape other than general is revolute: its type's terms are left out
+      constexpr bool revolute_only = decltype(shape)::value != JointRotation::general;
+      vd = turn_t<decltype(shape)::value>(T, a);
+      if (with_velocity || with_accel) {
+        const V3 wk = turn_t<decltype(shape)::value>(T, w);
+        wd = turn_t<decltype(shape)::value>(T, wd);
+        w = wk;
+        if (with_velocity && revolute_only) {
+          const double rate = dq[k];
+          w.z += rate;
+          wd.x += rate * wk.y;  // wk x (e_z rate)
+          wd.y -= rate * wk.x;
+        } else if (with_velocity) {
+          const double rate = dq[k];
+          w.z += J.revolute * rate;
+          wd.x += J.revolute * rate * wk.y;
+          wd.y -= J.revolute * rate * wk.x;
+          vd.x += J.prismatic * 2 * rate * wk.y;  // Coriolis 2 w x (e_z rate)
+          vd.y -= J.prismatic * 2 * rate * wk.x;
+        }
+        if (with_accel && revolute_only) {
+          wd.z += qdd[k];
+        } else if (with_accel) {
+          wd.z += J.revolute * qdd[k];
+          vd.z += J.prismatic * qdd[k];
+        }
+      }
+    });
     if (with_velocity || with_accel) {
-      const V3 wk = mul_t(R, w);
-      wd = mul_t(R, wd);
-      w = wk;
-      if (with_velocity) {
-        const double rate = dq[k];
-        w.z += J.revolute * rate;
-        wd.x += J.revolute * rate * wk.y;  // wk x (e_z rate)
-        wd.y -= J.revolute * rate * wk.x;
-        vd.x += J.prismatic * 2 * rate * wk.y;  // Coriolis 2 w x (e_z rate)
-        vd.y -= J.prismatic * 2 * rate * wk.x;
-      }
-      if (with_accel) {
-        wd.z += J.revolute * qdd[k];
-        vd.z += J.prismatic * qdd[k];
-      }
       F[k] = J.mass * vd + cross(wd, J.h);
       Nm[k] = mul(J.I, wd) + cross(J.h, vd);
       if (with_velocity) {
@@ -181,14 +275,17 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
 #pragma GCC unroll 12
   for (int k = n - 1; k >= 0; --k) {
     if (k < n - 1) {  // the force of link k+1 on link k, moved into frame k about O_k
-      const M3& R = ws.R[static_cast<std::size_t>(k + 1)];
-      f = mul(R, f);
-      m = mul(R, m) + cross(ws.p[static_cast<std::size_t>(k + 1)], f);
+      const auto i = static_cast<std::size_t>(k + 1);
+      const Turn T(ws, i);
+      by_shape(model.joint(k + 1), [&](auto shape) {
+        f = turn<decltype(shape)::value>(T, f);
+        m = turn<decltype(shape)::value>(T, m) + cross(ws.p[i], f);
+      });
     }
     f += F[k];
     m += Nm[k];
     const ChainModel::Joint& J = model.joint(k);
-    tau[k] = J.revolute * m.z + J.prismatic * f.z;
+    tau[k] = J.prismatic != 0 ? f.z : m.z;
     if (with_accel) tau[k] += J.armature * qdd[k];
   }
   return tau;
@@ -211,11 +308,17 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
     ch[k] = J.h;
     cI[k] = J.I;
     if (k == n - 1) continue;
-    const M3& R = ws.R[static_cast<std::size_t>(k + 1)];
-    const V3& p = ws.p[static_cast<std::size_t>(k + 1)];
+    const auto i = static_cast<std::size_t>(k + 1);
+    const ChainModel::Joint& Jn = model.joint(k + 1);
+    const V3& p = ws.p[i];
     const double m = cm[k + 1];
-    const V3 h = mul(R, ch[k + 1]);
-    const S3 C = conjugate(R, cI[k + 1]);
+    const Turn Tn(ws, i);
+    V3 h;
+    S3 C;
+    by_shape(Jn, [&](auto shape) {
+      h = turn<decltype(shape)::value>(Tn, ch[k + 1]);
+      C = turn<decltype(shape)::value>(Tn, cI[k + 1]);
+    });
     // parallel axes from O_{k+1} to O_k = O_{k+1} - p:
     //   I_k = I_{k+1} + (2 p.h + m p.p) 1 - (h p' + p h') - m p p'
     const double diag = 2 * dot(p, h) + m * dot(p, p);
@@ -229,56 +332,75 @@ void crba(const ChainModel& model, const ChainWorkspace& ws, MatN& M) {
     cm[k] += m;
     ch[k] += h + m * p;
   }
+  // column k: the momentum (f, m) of the composite body k.. for a unit rate of joint k (about O_k,
+  // frame k), then moved towards the base one joint at a time; M_jk is its joint-j component.
+  // revolute (w = e_z): f = e_z x h, m = I e_z; prismatic (v = e_z): f = m e_z, m = h x e_z
+  V3 f[kMaxJoints], m[kMaxJoints];
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& Jk = model.joint(k);
-    // momentum of the composite body k.. for a unit rate of joint k (about O_k, frame k):
-    // revolute (w = e_z): P = e_z x h, L = I e_z; prismatic (v = e_z): P = m e_z, L = h x e_z
     const double r = Jk.revolute, t = Jk.prismatic;
-    V3 f{-r * ch[k].y, r * ch[k].x, t * cm[k]};
-    V3 m{r * cI[k].xz + t * ch[k].y, r * cI[k].yz - t * ch[k].x, r * cI[k].zz};
-    M(k, k) = r * m.z + t * f.z + Jk.armature;
-    for (int j = k - 1; j >= 0; --j) {
-      const M3& R = ws.R[static_cast<std::size_t>(j + 1)];
-      f = mul(R, f);
-      m = mul(R, m) + cross(ws.p[static_cast<std::size_t>(j + 1)], f);
-      const ChainModel::Joint& Jj = model.joint(j);
-      M(j, k) = M(k, j) = Jj.revolute * m.z + Jj.prismatic * f.z;
+    f[k] = {-r * ch[k].y, r * ch[k].x, t * cm[k]};
+    m[k] = {r * cI[k].xz + t * ch[k].y, r * cI[k].yz - t * ch[k].x, r * cI[k].zz};
+    M(k, k) = r * m[k].z + t * f[k].z + Jk.armature;
+  }
+  // row by row from the tip, so that each joint's rotation is dispatched once for all columns
+#pragma GCC unroll 12
+  for (int j = n - 2; j >= 0; --j) {
+    const auto i = static_cast<std::size_t>(j + 1);
+    const Turn T(ws, i);
+    const V3& p = ws.p[i];
+    const ChainModel::Joint& Jj = model.joint(j);
+    by_shape(model.joint(j + 1), [&](auto shape) {
+#pragma GCC unroll 12
+      for (int k = j + 1; k < n; ++k) {
+        f[k] = turn<decltype(shape)::value>(T, f[k]);
+        m[k] = turn<decltype(shape)::value>(T, m[k]) + cross(p, f[k]);
+        M(j, k) = M(k, j) = Jj.prismatic != 0 ? f[k].z : m[k].z;
+      }
+    });
+  }
+}
+
+/// M = L D L' (L unit lower triangular, D diagonal; M is positive definite for every valid chain),
+/// without square roots: below the diagonal L, above it the unscaled L D (L[j][i] = L_ij D_j), on
+/// it 1/D. Reads M's lower triangle only.
+template <int N>
+void ldlt_factor(const MatN& M, double (&L)[kMaxJoints][kMaxJoints]) {
+  const int n = N > 0 ? N : static_cast<int>(M.rows());
+  if (n > kMaxJoints) __builtin_unreachable();
+#pragma GCC unroll 12
+  for (int j = 0; j < n; ++j) {
+    double d = M(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[k][j];
+    assert(d > 0);
+    const double inv = 1.0 / d;
+    L[j][j] = inv;
+    for (int i = j + 1; i < n; ++i) {
+      double y = M(i, j);
+      for (int k = 0; k < j; ++k) y -= L[i][k] * L[k][j];
+      L[j][i] = y;
+      L[i][j] = y * inv;
     }
   }
 }
 
-/// x = M^-1 b by a Cholesky factorisation M = L L' (M is positive definite for every valid chain),
-/// with L in `scratch`.
+/// b := M^-1 b with M's factor from ldlt_factor.
 template <int N>
-void llt_solve(const MatN& M, VecN& b, double (&L)[kMaxJoints][kMaxJoints]) {
-  const int n = N > 0 ? N : static_cast<int>(M.rows());
+void ldlt_solve(const double (&L)[kMaxJoints][kMaxJoints], VecN& b) {
+  const int n = N > 0 ? N : static_cast<int>(b.size());
   if (n > kMaxJoints) __builtin_unreachable();
-  double inv_diag[kMaxJoints];
 #pragma GCC unroll 12
-  for (int j = 0; j < n; ++j) {
-    double d = M(j, j);
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    assert(d > 0);
-    const double inv = 1.0 / std::sqrt(d);
-    inv_diag[j] = inv;
-    for (int i = j + 1; i < n; ++i) {
-      double x = M(i, j);
-      for (int k = 0; k < j; ++k) x -= L[i][k] * L[j][k];
-      L[i][j] = x * inv;
-    }
-  }
-#pragma GCC unroll 12
-  for (int i = 0; i < n; ++i) {  // L y = b
+  for (int i = 0; i < n; ++i) {  // L z = b
     double x = b[i];
     for (int k = 0; k < i; ++k) x -= L[i][k] * b[k];
-    b[i] = x * inv_diag[i];
+    b[i] = x;
   }
 #pragma GCC unroll 12
-  for (int i = n - 1; i >= 0; --i) {  // L' x = y
-    double x = b[i];
+  for (int i = n - 1; i >= 0; --i) {  // L' x = D^-1 z
+    double x = b[i] * L[i][i];
     for (int k = i + 1; k < n; ++k) x -= L[k][i] * b[k];
-    b[i] = x * inv_diag[i];
+    b[i] = x;
   }
 }
 
@@ -291,9 +413,13 @@ double kinetic(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
-    const M3& R = ws.R[static_cast<std::size_t>(k)];
-    v = mul_t(R, v + cross(w, ws.p[static_cast<std::size_t>(k)]));
-    w = mul_t(R, w);
+    const auto i = static_cast<std::size_t>(k);
+    const Turn Tk(ws, i);
+    const V3 a = v + cross(w, ws.p[i]);
+    by_shape(J, [&](auto shape) {
+      v = turn_t<decltype(shape)::value>(Tk, a);
+      w = turn_t<decltype(shape)::value>(Tk, w);
+    });
     w.z += J.revolute * dq[k];
     v.z += J.prismatic * dq[k];
     // 1/2 m v.v + v.(w x h) + 1/2 w.I w, and the rotor's 1/2 armature dq^2
@@ -445,6 +571,22 @@ ChainModel::ChainModel(Chain chain, Options options) : chain_(std::move(chain)),
     J.F = m3(Q_prev.transpose() * C.origin.linear() * J.Q);
     J.p = v3(Q_prev.transpose() * C.origin.translation());
     J.revolute = C.type == JointType::revolute ? 1.0 : 0.0;
+    J.rotation = JointRotation::general;
+    if (C.type == JointType::revolute) {
+      // an F within 1e-15 of Rx(0), Rx(pi/2), Rx(pi) or Rx(3 pi/2) (the rounding of a URDF's
+      // rpy = pi/2 leaves entries of 6e-17) is taken by the dynamics kernels as exactly that
+      // rotation, so that they skip its zeros; the kinematics keep F as given (their bits unchanged)
+      const Mat3 F = mat3(J.F);
+      const std::pair<JointRotation, Mat3> shapes[] = {
+          {JointRotation::rx0, (Mat3() << 1, 0, 0, 0, 1, 0, 0, 0, 1).finished()},
+          {JointRotation::rx90, (Mat3() << 1, 0, 0, 0, 0, -1, 0, 1, 0).finished()},
+          {JointRotation::rx180, (Mat3() << 1, 0, 0, 0, -1, 0, 0, 0, -1).finished()},
+          {JointRotation::rx270, (Mat3() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished()}};
+      for (const auto& [shape, Rx] : shapes)
+        if ((F - Rx).cwiseAbs().maxCoeff() <= 1e-15) {
+          J.rotation = shape;
+        }
+    }
     J.prismatic = 1.0 - J.revolute;
     J.armature = C.armature;
     const ChainInertial& in = C.inertial;
@@ -517,7 +659,7 @@ Chain chain_from_dh(const RobotParams& params) {
 
 void forward_kinematics(const ChainModel& model, ChainWorkspace& ws, const VecN& q, ChainFrames& out) {
   check_size("forward_kinematics", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
@@ -534,7 +676,7 @@ void forward_kinematics(const ChainModel& model, ChainWorkspace& ws, const VecN&
 
 Pose tool_pose(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
   check_size("tool_pose", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
@@ -544,7 +686,7 @@ Pose tool_pose(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
 
 void geometric_jacobian(const ChainModel& model, ChainWorkspace& ws, const VecN& q, JacobianN& J) {
   check_size("geometric_jacobian", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
@@ -645,8 +787,9 @@ VecN forward_dynamics(const ChainModel& model, ChainWorkspace& ws, const VecN& q
     constexpr int N = decltype(size)::value;
     update_transforms<N>(model, ws, q);
     crba<N>(model, ws, ws.M);
+    ldlt_factor<N>(ws.M, ws.L);  // before the RNEA, so that its instructions overlap the divisions
     ws.bias = tau - rnea<N, true, false>(model, ws, dq, dq, true);
-    llt_solve<N>(ws.M, ws.bias, ws.L);
+    ldlt_solve<N>(ws.L, ws.bias);
     return ws.bias;
   });
 }
@@ -657,7 +800,8 @@ VecN forward_dynamics_from_terms(const ChainModel& model, ChainWorkspace& ws, co
   return dispatch(model, [&](auto size) {
     constexpr int N = decltype(size)::value;
     ws.bias = tau - nle;
-    llt_solve<N>(M, ws.bias, ws.L);
+    ldlt_factor<N>(M, ws.L);
+    ldlt_solve<N>(ws.L, ws.bias);
     return ws.bias;
   });
 }
@@ -674,7 +818,7 @@ double kinetic_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q
 
 double potential_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
   check_size("potential_energy", "q", q, model.dof());
-  update_transforms<0>(model, ws, q);
+  update_transforms<0, true>(model, ws, q);
   M3 Rb[kMaxJoints];
   V3 ob[kMaxJoints];
   base_frames(model, ws, Rb, ob);
