@@ -165,8 +165,8 @@ struct JointMotionSpec {
   /// The sizes against an arm of `joints` joints (waypoints' q: `joints` values; per-joint
   /// settings: 1 or `joints`).
   void check_joints(int joints, const Where& at) const;
-  /// The signal at time t [s] for an arm of `joints` joints starting at q_start (validated, sizes
-  /// checked).
+  /// The signal at time t [s], starting at q_start (one value per joint of the arm; the spec
+  /// validated and its sizes checked against that arm).
   VecN at(double t, const VecN& q_start) const;
 };
 
