@@ -7,6 +7,10 @@
 // with F_k, p0_k constants (ChainModel::Joint); R_k maps frame-k coordinates to frame k-1 and p_k is
 // the origin O_k seen from O_{k-1} in frame k-1. Link k is fixed to frame k; its mass properties
 // are stored about O_k. The joint's motion in frame k is e_z (rotation or translation).
+//
+// The joint transforms and the RNEA are templates on the scalar type, so that one recursion can
+// serve doubles (the kernels) and a scalar of automatic differentiation. The model's constants (F,
+// p0, inertias) stay double; another scalar meets them in mixed products.
 #include "smctune/chain.hpp"
 
 #include <cassert>
@@ -23,30 +27,51 @@
 namespace smctune {
 
 using chain_detail::JointRotation;
+using chain_detail::JointTransforms;
 using chain_detail::M3;
+using chain_detail::M3T;
 using chain_detail::S3;
 using chain_detail::V3;
+using chain_detail::V3T;
 
 namespace {
 
 // ---- small fixed-size algebra -------------------------------------------------------------
+// The vector operations take the scalar types of their operands apart, so that a vector of another
+// scalar meets a double one (a model constant) in mixed products; on doubles they are plain arithmetic.
 
-inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline V3& operator+=(V3& a, const V3& b) { return a = a + b; }
-inline V3 operator*(double k, const V3& a) { return {k * a.x, k * a.y, k * a.z}; }
-inline V3 cross(const V3& a, const V3& b) {
+template <class A, class B>
+using Sum = decltype(std::declval<A>() + std::declval<B>());
+template <class A, class B>
+using Product = decltype(std::declval<A>() * std::declval<B>());
+
+template <class A, class B>
+inline V3T<Sum<A, B>> operator+(const V3T<A>& a, const V3T<B>& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+template <class A, class B>
+inline V3T<Sum<A, B>> operator-(const V3T<A>& a, const V3T<B>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <class A, class B>
+inline V3T<A>& operator+=(V3T<A>& a, const V3T<B>& b) { return a = a + b; }
+template <class A, class B>
+inline V3T<Product<A, B>> operator*(const A& k, const V3T<B>& a) { return {k * a.x, k * a.y, k * a.z}; }
+template <class A, class B>
+inline V3T<Product<A, B>> cross(const V3T<A>& a, const V3T<B>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 inline double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 /// R v
-inline V3 mul(const M3& R, const V3& v) {
+template <class T>
+inline V3T<T> mul(const M3T<T>& R, const V3T<T>& v) {
   return {R.m[0][0] * v.x + R.m[0][1] * v.y + R.m[0][2] * v.z,
           R.m[1][0] * v.x + R.m[1][1] * v.y + R.m[1][2] * v.z,
           R.m[2][0] * v.x + R.m[2][1] * v.y + R.m[2][2] * v.z};
 }
 /// R^T v
-inline V3 mul_t(const M3& R, const V3& v) {
+template <class T>
+inline V3T<T> mul_t(const M3T<T>& R, const V3T<T>& v) {
   return {R.m[0][0] * v.x + R.m[1][0] * v.y + R.m[2][0] * v.z,
           R.m[0][1] * v.x + R.m[1][1] * v.y + R.m[2][1] * v.z,
           R.m[0][2] * v.x + R.m[1][2] * v.y + R.m[2][2] * v.z};
@@ -59,7 +84,8 @@ inline M3 mul(const M3& A, const M3& B) {
   return C;
 }
 /// S v for symmetric S
-inline V3 mul(const S3& S, const V3& v) {
+template <class T>
+inline V3T<T> mul(const S3& S, const V3T<T>& v) {
   return {S.xx * v.x + S.xy * v.y + S.xz * v.z, S.xy * v.x + S.yy * v.y + S.yz * v.z,
           S.xz * v.x + S.yz * v.y + S.zz * v.z};
 }
@@ -94,6 +120,35 @@ S3 s3(const Mat3& A) {  // the symmetric part
   const Mat3 S = 0.5 * (A + A.transpose());
   return {S(0, 0), S(1, 1), S(2, 2), S(0, 1), S(0, 2), S(1, 2)};
 }
+/// A double constant as scalar type T.
+template <class T>
+V3T<T> lift(const V3& v) {
+  return {T(v.x), T(v.y), T(v.z)};
+}
+template <class T>
+M3T<T> lift(const M3& A) {
+  M3T<T> R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R.m[i][j] = T(A.m[i][j]);
+  return R;
+}
+
+// ---- joint values of a scalar type ----------------------------------------------------------
+
+/// Joint values of scalar type T: the API's VecN for double, a fixed array otherwise.
+template <class T>
+using JointValues = std::conditional_t<std::is_same_v<T, double>, VecN, std::array<T, kMaxJoints>>;
+
+/// n joint values of type T (uninitialised doubles).
+template <class T>
+JointValues<T> joint_values(int n) {
+  if constexpr (std::is_same_v<T, double>) {
+    return VecN(n);
+  } else {
+    static_cast<void>(n);
+    return {};
+  }
+}
 
 // ---- input checks -------------------------------------------------------------------------
 
@@ -105,33 +160,37 @@ void check_size(const char* function, const char* what, const VecN& v, int n) {
 
 // ---- joint transforms of q ----------------------------------------------------------------
 
-/// cos q_k, sin q_k of every revolute joint and p_k of every joint at q, into the workspace, and R_k
-/// for every joint if `all_rotations` (kinematics), else only for those of JointRotation::general.
-template <int N, bool all_rotations = false>
-inline void update_transforms(const ChainModel& model, ChainWorkspace& ws, const VecN& q) {
+/// sin and cos of a joint value: fast_sincos for doubles (detail/trig.hpp, shared with the UR
+/// kernels); another scalar type gives its own overload.
+inline void sin_cos(double x, double& s, double& c) { detail::fast_sincos(x, s, c); }
+
+/// cos q_k, sin q_k of every revolute joint and p_k of every joint at q, into X, and R_k for every
+/// joint if `all_rotations` (kinematics), else only for those of JointRotation::general.
+template <int N, bool all_rotations = false, class T>
+inline void update_transforms(const ChainModel& model, JointTransforms<T>& X, const JointValues<T>& q) {
   const int n = N > 0 ? N : model.dof();
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
     const M3& F = J.F;
     const auto i = static_cast<std::size_t>(k);
-    M3& R = ws.R[i];
+    M3T<T>& R = X.R[i];
     if (J.revolute != 0) {
-      double s, c;
-      detail::fast_sincos(q[k], s, c);
-      ws.cos_q[i] = c;
-      ws.sin_q[i] = s;
+      T s, c;
+      sin_cos(q[k], s, c);
+      X.cos_q[i] = c;
+      X.sin_q[i] = s;
       if (all_rotations || J.rotation == JointRotation::general) {
         for (int r = 0; r < 3; ++r) {  // F Rz(q): columns c F0 + s F1, -s F0 + c F1, F2
           R.m[r][0] = c * F.m[r][0] + s * F.m[r][1];
           R.m[r][1] = c * F.m[r][1] - s * F.m[r][0];
-          R.m[r][2] = F.m[r][2];
+          R.m[r][2] = T(F.m[r][2]);
         }
       }
-      ws.p[i] = J.p;
+      X.p[i] = lift<T>(J.p);
     } else {
-      R = F;
-      ws.p[i] = J.p + q[k] * V3{F.m[0][2], F.m[1][2], F.m[2][2]};
+      R = lift<T>(F);
+      X.p[i] = J.p + q[k] * V3{F.m[0][2], F.m[1][2], F.m[2][2]};
     }
   }
 }
@@ -142,19 +201,20 @@ inline void update_transforms(const ChainModel& model, ChainWorkspace& ws, const
 // turns every vector of that joint with the shape's code.
 
 /// One joint's rotation at the current q: R (read for general joints only), cos q, sin q.
+template <class T>
 struct Turn {
-  const M3& R;
-  double c, s;
-  Turn(const ChainWorkspace& ws, std::size_t k) : R(ws.R[k]), c(ws.cos_q[k]), s(ws.sin_q[k]) {}
+  const M3T<T>& R;
+  T c, s;
+  Turn(const JointTransforms<T>& X, std::size_t k) : R(X.R[k]), c(X.cos_q[k]), s(X.sin_q[k]) {}
 };
 
 /// R v: a vector of frame k in frame k-1.
-template <JointRotation shape>
-inline V3 turn(const Turn& T, const V3& v) {
+template <JointRotation shape, class Scalar>
+inline V3T<Scalar> turn(const Turn<Scalar>& T, const V3T<Scalar>& v) {
   if constexpr (shape == JointRotation::general) {
     return mul(T.R, v);
   } else {
-    const V3 u{T.c * v.x - T.s * v.y, T.s * v.x + T.c * v.y, v.z};  // Rz v
+    const V3T<Scalar> u{T.c * v.x - T.s * v.y, T.s * v.x + T.c * v.y, v.z};  // Rz v
     if constexpr (shape == JointRotation::rx90) return {u.x, -u.z, u.y};
     if constexpr (shape == JointRotation::rx180) return {u.x, -u.y, -u.z};
     if constexpr (shape == JointRotation::rx270) return {u.x, u.z, -u.y};
@@ -163,12 +223,12 @@ inline V3 turn(const Turn& T, const V3& v) {
 }
 
 /// R' v: a vector of frame k-1 in frame k.
-template <JointRotation shape>
-inline V3 turn_t(const Turn& T, const V3& v) {
+template <JointRotation shape, class Scalar>
+inline V3T<Scalar> turn_t(const Turn<Scalar>& T, const V3T<Scalar>& v) {
   if constexpr (shape == JointRotation::general) {
     return mul_t(T.R, v);
   } else {
-    V3 u = v;  // Rx' v
+    V3T<Scalar> u = v;  // Rx' v
     if constexpr (shape == JointRotation::rx90) u = {v.x, v.z, -v.y};
     if constexpr (shape == JointRotation::rx180) u = {v.x, -v.y, -v.z};
     if constexpr (shape == JointRotation::rx270) u = {v.x, -v.z, v.y};
@@ -176,9 +236,9 @@ inline V3 turn_t(const Turn& T, const V3& v) {
   }
 }
 
-/// R S R': a symmetric tensor of frame k in frame k-1.
+/// R S R': a symmetric tensor of frame k in frame k-1 (the CRBA's, doubles only).
 template <JointRotation shape>
-inline S3 turn(const Turn& R, const S3& S) {
+inline S3 turn(const Turn<double>& R, const S3& S) {
   if constexpr (shape == JointRotation::general) {
     return conjugate(R.R, S);
   } else {
@@ -210,40 +270,42 @@ inline void by_shape(const ChainModel::Joint& J, Body&& body) {
 
 // ---- recursions ---------------------------------------------------------------------------
 
-/// tau = M qdd + C dq + G (G if `gravity`), transforms already in ws. Velocity terms are compiled
+/// tau = M qdd + C dq + G (G if `gravity`), transforms already in X. Velocity terms are compiled
 /// out without `with_velocity` (dq taken as zero), acceleration terms without `with_accel`.
-template <int N, bool with_velocity, bool with_accel>
-VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, const VecN& qdd,
-          bool gravity) {
+template <int N, bool with_velocity, bool with_accel, class Scalar>
+JointValues<Scalar> rnea(const ChainModel& model, const JointTransforms<Scalar>& X,
+                         const JointValues<Scalar>& dq, const JointValues<Scalar>& qdd, bool gravity) {
+  using V = V3T<Scalar>;
   const int n = N > 0 ? N : model.dof();
-  V3 w{0, 0, 0}, wd{0, 0, 0};
-  V3 vd = gravity ? -1.0 * v3(model.gravity()) : V3{0, 0, 0};  // gravity as a base acceleration
-  V3 F[kMaxJoints], Nm[kMaxJoints];  // inertial force and moment about O_k of link k, frame k
+  const V zero = lift<Scalar>(V3{0, 0, 0});
+  V w = zero, wd = zero;
+  V vd = gravity ? lift<Scalar>(-1.0 * v3(model.gravity())) : zero;  // gravity as a base acceleration
+  V F[kMaxJoints], Nm[kMaxJoints];  // inertial force and moment about O_k of link k, frame k
 #pragma GCC unroll 12
   for (int k = 0; k < n; ++k) {
     const ChainModel::Joint& J = model.joint(k);
     const auto i = static_cast<std::size_t>(k);
-    const V3& p = ws.p[i];
+    const V& p = X.p[i];
     // acceleration of O_k in frame k-1, then everything in frame k
-    V3 a = vd;
+    V a = vd;
     if (with_velocity || with_accel) a += cross(wd, p);
     if (with_velocity) a += cross(w, cross(w, p));
-    const Turn T(ws, i);
+    const Turn T(X, i);
     by_shape(J, [&](auto shape) {
       // a joint of a shape other than general is revolute: its type's terms are left out
       constexpr bool revolute_only = decltype(shape)::value != JointRotation::general;
       vd = turn_t<decltype(shape)::value>(T, a);
       if (with_velocity || with_accel) {
-        const V3 wk = turn_t<decltype(shape)::value>(T, w);
+        const V wk = turn_t<decltype(shape)::value>(T, w);
         wd = turn_t<decltype(shape)::value>(T, wd);
         w = wk;
         if (with_velocity && revolute_only) {
-          const double rate = dq[k];
+          const Scalar rate = dq[k];
           w.z += rate;
           wd.x += rate * wk.y;  // wk x (e_z rate)
           wd.y -= rate * wk.x;
         } else if (with_velocity) {
-          const double rate = dq[k];
+          const Scalar rate = dq[k];
           w.z += J.revolute * rate;
           wd.x += J.revolute * rate * wk.y;
           wd.y -= J.revolute * rate * wk.x;
@@ -270,16 +332,16 @@ VecN rnea(const ChainModel& model, const ChainWorkspace& ws, const VecN& dq, con
       Nm[k] = cross(J.h, vd);
     }
   }
-  VecN tau(n);
-  V3 f{0, 0, 0}, m{0, 0, 0};
+  JointValues<Scalar> tau = joint_values<Scalar>(n);
+  V f = zero, m = zero;
 #pragma GCC unroll 12
   for (int k = n - 1; k >= 0; --k) {
     if (k < n - 1) {  // the force of link k+1 on link k, moved into frame k about O_k
       const auto i = static_cast<std::size_t>(k + 1);
-      const Turn T(ws, i);
+      const Turn T(X, i);
       by_shape(model.joint(k + 1), [&](auto shape) {
         f = turn<decltype(shape)::value>(T, f);
-        m = turn<decltype(shape)::value>(T, m) + cross(ws.p[i], f);
+        m = turn<decltype(shape)::value>(T, m) + cross(X.p[i], f);
       });
     }
     f += F[k];

@@ -83,15 +83,20 @@ Mat3 rpy_rotation(double roll, double pitch, double yaw);
 Chain chain_from_dh(const RobotParams& params);
 
 namespace chain_detail {
-/// A 3-vector as the recursions store it (plain doubles: for 3-vectors Eigen's SSE packing costs
-/// more in shuffles than it saves; see dynamics.cpp).
-struct V3 {
-  double x, y, z;
+/// A 3-vector as the recursions store it (plain scalars: for 3-vectors Eigen's SSE packing costs
+/// more in shuffles than it saves; see dynamics.cpp). The kernels' scalar is double; chain.cpp's
+/// recursions are templates on it.
+template <class T>
+struct V3T {
+  T x, y, z;
 };
+using V3 = V3T<double>;
 /// A 3x3 matrix, row-major.
-struct M3 {
-  double m[3][3];
+template <class T>
+struct M3T {
+  T m[3][3];
 };
+using M3 = M3T<double>;
 /// A symmetric 3x3 matrix.
 struct S3 {
   double xx, yy, zz, xy, xz, yz;
@@ -101,6 +106,15 @@ struct S3 {
 /// joints except the iiwa's Rz(pi) Rx(pi/2) ones have), so R applies as Rz(q) and a signed swap of
 /// two coordinates; or it is any other rotation (and every prismatic joint), applied as a 3x3 matrix.
 enum class JointRotation : unsigned char { general, rx0, rx90, rx180, rx270 };
+/// The joint transforms at the current q, of the scalar type of V3T (ChainWorkspace's for double).
+template <class T>
+struct JointTransforms {
+  /// kernel frame k in frame k-1 (the dynamics kernels fill it only for joints of
+  /// JointRotation::general; they turn the others by cos_q, sin_q)
+  std::array<M3T<T>, kMaxJoints> R{};
+  std::array<T, kMaxJoints> cos_q{}, sin_q{};  ///< cos, sin of q_k (revolute joints)
+  std::array<V3T<T>, kMaxJoints> p{};          ///< origin of frame k in frame k-1 [m]
+};
 }  // namespace chain_detail
 
 /// Which loops the kernels run (ChainModel::Options::kernels; docs/CHAIN.md has the measurement).
@@ -164,12 +178,8 @@ class ChainModel {
 };
 
 /// Per-thread scratch for the chain kernels. Create one per thread and reuse it; it is not shared.
-struct ChainWorkspace {
-  /// kernel frame k in frame k-1 at the current q (the dynamics kernels fill it only for joints of
-  /// JointRotation::general; they turn the others by cos_q, sin_q)
-  std::array<chain_detail::M3, kMaxJoints> R{};
-  std::array<double, kMaxJoints> cos_q{}, sin_q{};  ///< cos, sin of q_k (revolute joints) at the current q
-  std::array<chain_detail::V3, kMaxJoints> p{};  ///< origin of frame k in frame k-1 at the current q [m]
+/// Its joint transforms (R, cos_q, sin_q, p) are those of the last call's q.
+struct ChainWorkspace : chain_detail::JointTransforms<double> {
   MatN M = MatN::Zero(kMaxJoints, kMaxJoints);   ///< mass matrix (forward dynamics, kinetic energy)
   VecN bias = VecN::Zero(kMaxJoints);            ///< C dq + G (forward dynamics)
   double L[kMaxJoints][kMaxJoints];              ///< L D L' factor of M (forward dynamics)
