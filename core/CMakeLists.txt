@@ -54,6 +54,9 @@ target_compile_definitions(smctune_core PRIVATE
   SMCTUNE_SOURCE_DATA_DIR="${SMCTUNE_SOURCE_DATA_DIR}"
   SMCTUNE_INSTALL_DATA_DIR="${SMCTUNE_INSTALL_DATA_DIR}")
 smctune_warnings(smctune_core)
+# chain.cpp's tangent kernels use ceres::Jet, which is header-only: Ceres' include directories, no
+# link, so that the library and its users do not depend on Ceres.
+target_include_directories(smctune_core PRIVATE $<TARGET_PROPERTY:Ceres::ceres,INTERFACE_INCLUDE_DIRECTORIES>)
 # The UR kernels in dynamics.cpp carry the DH table's zeros and right angles as constants; these
 # flags let the compiler drop x*0 and x+0 (IEEE keeps them for signed zeros and infinities). For
 # finite inputs the results are bit-identical but for the sign of zeros; no reassociation is allowed.

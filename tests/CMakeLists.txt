@@ -190,6 +190,8 @@ endif()
 smctune_test(test_chain test_chain.cpp)
 target_include_directories(test_chain PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(test_chain PRIVATE ${orocos_kdl_LIBRARIES})
+# the chain's tangent kernels (Jets) against central differences of its double kernels, and by hand
+smctune_test(test_chain_tangent test_chain_tangent.cpp)
 # robots from URDF against the DH set, the UR kernels, a Chain written in C++ and KDL (tests/urdf/)
 smctune_test(test_urdf test_urdf.cpp)
 target_include_directories(test_urdf PRIVATE ${orocos_kdl_INCLUDE_DIRS})

@@ -5,16 +5,20 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 
 #include <mujoco/mujoco.h>
 
+#include "smctune/catalogue.hpp"
+#include "smctune/chain.hpp"
 #include "smctune/control.hpp"
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 #include "smctune/plant.hpp"
 #include "smctune/simulate.hpp"
+#include "smctune/urdf.hpp"
 
 #include "alloc_counter.hpp"  // every C++ allocation of this binary counted
 
@@ -45,6 +49,31 @@ TEST(InnerLoop, DynamicsControlAndIntegrationDoNotAllocate) {
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(sink.allFinite());
+}
+
+TEST(InnerLoop, TheChainsTangentKernelsDoNotAllocate) {
+  // the Panda, 27 directions (four Jet passes, the last padded), with and without dA
+  const ChainModel model(load_urdf(data_dir() + "/robots/panda.urdf").chain);
+  ChainWorkspace ws;
+  VecN q(7), dq(7), qdd(7);
+  q << 0.1, -0.4, 0.3, -2.0, 0.2, 1.6, 0.7;
+  dq << 0.5, -0.3, 0.2, 0.1, -0.6, 0.4, 0.9;
+  qdd << 1, -2, 0.5, 0.3, -1, 2, 0.4;
+  const TangentN dQ = TangentN::Constant(7, 27, 0.3), dV = TangentN::Constant(7, 27, -0.2),
+                 dA = TangentN::Constant(7, 27, 0.1), none;
+  TangentN dtau, dqdd;
+  VecN tau;
+  double sink = 0;
+  const long before = g_allocations.load();
+  for (int k = 0; k < 100; ++k) {
+    inverse_dynamics_tangent(model, q, dq, qdd, dQ, dV, dA, dtau, &tau);
+    sink += dtau(0, 26) + tau[0];
+    inverse_dynamics_tangent(model, q, dq, qdd, dQ, dV, none, dtau);
+    forward_dynamics_tangent(model, ws, q, dq, qdd, dQ, dV, dA, dqdd);
+    sink += dtau(6, 0) + dqdd(3, 13);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
 }
 
 TEST(InnerLoop, EveryIntegratorPathDoesNotAllocate) {

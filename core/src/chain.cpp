@@ -8,11 +8,12 @@
 // the origin O_k seen from O_{k-1} in frame k-1. Link k is fixed to frame k; its mass properties
 // are stored about O_k. The joint's motion in frame k is e_z (rotation or translation).
 //
-// The joint transforms and the RNEA are templates on the scalar type, so that one recursion can
-// serve doubles (the kernels) and a scalar of automatic differentiation. The model's constants (F,
-// p0, inertias) stay double; another scalar meets them in mixed products.
+// The joint transforms and the RNEA are templates on the scalar type: double for the kernels, and a
+// ceres::Jet (a value and 8 derivatives) for the directional derivatives, so that one recursion
+// serves both. The model's constants (F, p0, inertias) stay double; Jets meet them in mixed products.
 #include "smctune/chain.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <stdexcept>
@@ -20,6 +21,7 @@
 #include <utility>
 
 #include <Eigen/Eigenvalues>
+#include <ceres/jet.h>
 
 #include "smctune/detail/trig.hpp"
 #include "smctune/json_io.hpp"
@@ -37,8 +39,8 @@ using chain_detail::V3T;
 namespace {
 
 // ---- small fixed-size algebra -------------------------------------------------------------
-// The vector operations take the scalar types of their operands apart, so that a vector of another
-// scalar meets a double one (a model constant) in mixed products; on doubles they are plain arithmetic.
+// The vector operations take the scalar types of their operands apart, so that a Jet vector meets
+// a double one (a model constant) in Jet-by-double products; on doubles they are plain arithmetic.
 
 template <class A, class B>
 using Sum = decltype(std::declval<A>() + std::declval<B>());
@@ -120,7 +122,7 @@ S3 s3(const Mat3& A) {  // the symmetric part
   const Mat3 S = 0.5 * (A + A.transpose());
   return {S(0, 0), S(1, 1), S(2, 2), S(0, 1), S(0, 2), S(1, 2)};
 }
-/// A double constant as scalar type T.
+/// A double constant as scalar type T (a Jet with zero derivatives).
 template <class T>
 V3T<T> lift(const V3& v) {
   return {T(v.x), T(v.y), T(v.z)};
@@ -135,11 +137,11 @@ M3T<T> lift(const M3& A) {
 
 // ---- joint values of a scalar type ----------------------------------------------------------
 
-/// Joint values of scalar type T: the API's VecN for double, a fixed array otherwise.
+/// Joint values of scalar type T: the API's VecN for double, a fixed array of Jets otherwise.
 template <class T>
 using JointValues = std::conditional_t<std::is_same_v<T, double>, VecN, std::array<T, kMaxJoints>>;
 
-/// n joint values of type T (uninitialised doubles).
+/// n joint values of type T (uninitialised doubles, zero Jets).
 template <class T>
 JointValues<T> joint_values(int n) {
   if constexpr (std::is_same_v<T, double>) {
@@ -158,11 +160,35 @@ void check_size(const char* function, const char* what, const VecN& v, int n) {
                                 " joint values, got " + std::to_string(v.size()));
 }
 
+/// Directions of a tangent: n rows, P columns.
+void check_directions(const char* function, const char* what, const TangentN& D, int n, Eigen::Index P) {
+  if (D.rows() != n || D.cols() != P)
+    throw std::invalid_argument(std::string(function) + ": " + what + ": expected " + std::to_string(n) + " x " +
+                                std::to_string(P) + " (joints x directions), got " + std::to_string(D.rows()) +
+                                " x " + std::to_string(D.cols()));
+}
+
+/// A tangent kernel's state and its directions of q and dq (P = dQ's columns).
+void check_tangent(const char* function, const ChainModel& model, const VecN& q, const VecN& dq, const VecN& qdd,
+                   const TangentN& dQ, const TangentN& dV) {
+  const int n = model.dof();
+  check_size(function, "q", q, n);
+  check_size(function, "dq", dq, n);
+  check_size(function, "qdd", qdd, n);
+  check_directions(function, "dQ", dQ, n, dQ.cols());
+  check_directions(function, "dV", dV, n, dQ.cols());
+}
+
 // ---- joint transforms of q ----------------------------------------------------------------
 
 /// sin and cos of a joint value: fast_sincos for doubles (detail/trig.hpp, shared with the UR
-/// kernels); another scalar type gives its own overload.
+/// kernels); for a Jet its own sin and cos (ceres), which carry the exact derivatives.
 inline void sin_cos(double x, double& s, double& c) { detail::fast_sincos(x, s, c); }
+template <int K>
+inline void sin_cos(const ceres::Jet<double, K>& x, ceres::Jet<double, K>& s, ceres::Jet<double, K>& c) {
+  s = sin(x);
+  c = cos(x);
+}
 
 /// cos q_k, sin q_k of every revolute joint and p_k of every joint at q, into X, and R_k for every
 /// joint if `all_rotations` (kinematics), else only for those of JointRotation::general.
@@ -532,6 +558,48 @@ decltype(auto) dispatch(const ChainModel& model, Body&& body) {
   return body(integral_constant<int, 0>{});
 }
 
+// ---- directional derivatives ----------------------------------------------------------------
+
+/// The tangent kernels' scalar: a value and 8 derivatives, 8 directions a pass.
+constexpr int kJetWidth = 8;
+using Jet = ceres::Jet<double, kJetWidth>;
+
+/// The directional derivatives of the RNEA (gravity and armature included) into dtau (n x P), the
+/// columns of dQ, dV and dA (null: qdd held) taken kJetWidth at a time, the last pass padded with
+/// zero directions; tau from the first pass's values if `tau` is not null. Sizes checked by the
+/// caller. The loops run over model.dof() whatever the model's ChainKernels: unrolled for the
+/// Panda's 7 joints, the Jet recursion measured 13 % slower.
+void rnea_tangent(const ChainModel& model, const VecN& q, const VecN& dq, const VecN& qdd, const TangentN& dQ,
+                  const TangentN& dV, const TangentN* dA, TangentN& dtau, VecN* tau) {
+  const int n = model.dof();
+  const int P = static_cast<int>(dQ.cols());
+  dtau.resize(n, P);
+  if (tau) tau->resize(n);
+  JointTransforms<Jet> X;
+  JointValues<Jet> qj, dqj, qddj;
+  for (int c0 = 0; c0 == 0 || c0 < P; c0 += kJetWidth) {  // one pass without directions too, for tau
+    const int width = std::min(kJetWidth, P - c0);
+    auto seed = [&](const VecN& x, const TangentN* D, JointValues<Jet>& out) {
+      for (int k = 0; k < n; ++k) {
+        Jet& e = out[static_cast<std::size_t>(k)];
+        e = Jet(x[k]);
+        if (D)
+          for (int c = 0; c < width; ++c) e.v[c] = (*D)(k, c0 + c);
+      }
+    };
+    seed(q, &dQ, qj);
+    seed(dq, &dV, dqj);
+    seed(qdd, dA, qddj);
+    update_transforms<0>(model, X, qj);
+    const JointValues<Jet> t = rnea<0, true, true>(model, X, dqj, qddj, true);
+    for (int k = 0; k < n; ++k) {
+      const Jet& e = t[static_cast<std::size_t>(k)];
+      for (int c = 0; c < width; ++c) dtau(k, c0 + c) = e.v[c];
+      if (tau && c0 == 0) (*tau)[k] = e.a;
+    }
+  }
+}
+
 // ---- validation ---------------------------------------------------------------------------
 
 void check_rotation(const Where& at, const Mat3& R) {
@@ -865,6 +933,34 @@ VecN forward_dynamics_from_terms(const ChainModel& model, ChainWorkspace& ws, co
     ldlt_factor<N>(M, ws.L);
     ldlt_solve<N>(ws.L, ws.bias);
     return ws.bias;
+  });
+}
+
+void inverse_dynamics_tangent(const ChainModel& model, const VecN& q, const VecN& dq, const VecN& qdd,
+                              const TangentN& dQ, const TangentN& dV, const TangentN& dA, TangentN& dtau,
+                              VecN* tau) {
+  check_tangent("inverse_dynamics_tangent", model, q, dq, qdd, dQ, dV);
+  if (dA.cols() != 0) check_directions("inverse_dynamics_tangent", "dA", dA, model.dof(), dQ.cols());
+  rnea_tangent(model, q, dq, qdd, dQ, dV, dA.cols() != 0 ? &dA : nullptr, dtau, tau);
+}
+
+void forward_dynamics_tangent(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq,
+                              const VecN& qdd, const TangentN& dQ, const TangentN& dV, const TangentN& dU,
+                              TangentN& dqdd) {
+  check_tangent("forward_dynamics_tangent", model, q, dq, qdd, dQ, dV);
+  check_directions("forward_dynamics_tangent", "dU", dU, model.dof(), dQ.cols());
+  // M dqdd + d/de RNEA(q + dQ e, dq + dV e, qdd) = dU: the derivative of M(q) qdd + C dq + G = tau
+  rnea_tangent(model, q, dq, qdd, dQ, dV, nullptr, dqdd, nullptr);
+  dispatch(model, [&](auto size) {
+    constexpr int N = decltype(size)::value;
+    update_transforms<N>(model, ws, q);
+    crba<N>(model, ws, ws.M);
+    ldlt_factor<N>(ws.M, ws.L);
+    for (Eigen::Index c = 0; c < dqdd.cols(); ++c) {
+      ws.bias = dU.col(c) - dqdd.col(c);
+      ldlt_solve<N>(ws.L, ws.bias);
+      dqdd.col(c) = ws.bias;
+    }
   });
 }
 

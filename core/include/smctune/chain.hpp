@@ -26,6 +26,10 @@ namespace smctune {
 
 /// Geometric Jacobian of a Chain's tool, 6 x n: rows linear (0-2) then angular (3-5), base frame.
 using JacobianN = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxJoints>;
+/// The most directions a tangent kernel takes in one call.
+inline constexpr int kMaxTangentDirections = 64;
+/// Directions of a tangent: n rows (joints) by P columns (directions), P <= kMaxTangentDirections.
+using TangentN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxJoints, kMaxTangentDirections>;
 
 /// How a joint moves its link.
 enum class JointType {
@@ -84,8 +88,8 @@ Chain chain_from_dh(const RobotParams& params);
 
 namespace chain_detail {
 /// A 3-vector as the recursions store it (plain scalars: for 3-vectors Eigen's SSE packing costs
-/// more in shuffles than it saves; see dynamics.cpp). The kernels' scalar is double; chain.cpp's
-/// recursions are templates on it.
+/// more in shuffles than it saves; see dynamics.cpp). The scalar is double, or in chain.cpp a Jet
+/// for the directional derivatives.
 template <class T>
 struct V3T {
   T x, y, z;
@@ -229,6 +233,25 @@ VecN forward_dynamics(const ChainModel& model, ChainWorkspace& ws, const VecN& q
 /// mass_matrix_and_nonlinear_effects): the same bits as forward_dynamics there.
 VecN forward_dynamics_from_terms(const ChainModel& model, ChainWorkspace& ws, const MatN& M, const VecN& nle,
                       const VecN& tau);
+/// Inverse dynamics and its directional derivatives: tau = RNEA(q, dq, qdd) (armature and gravity
+/// included, as inverse_dynamics) and, for the P directions given as the columns of dQ, dV, dA (each
+/// n x P), dtau = d/de RNEA(q + dQ e, dq + dV e, qdd + dA e) at e = 0, n x P. dA with zero columns
+/// means no acceleration direction (qdd held). Exact (forward-mode automatic differentiation by Jets
+/// of width 8, columns taken 8 at a time; sin and cos of q by the C library, so tau may differ from
+/// inverse_dynamics' in the last bits). `tau` (if not null) receives tau. dtau must not be one of
+/// the inputs. The loops are the run-time ones whatever ChainModel::Options::kernels says. Wrong
+/// sizes are a std::invalid_argument ("dV: expected 7 x 8 (joints x directions), got 7 x 9").
+void inverse_dynamics_tangent(const ChainModel& model, const VecN& q, const VecN& dq, const VecN& qdd,
+                              const TangentN& dQ, const TangentN& dV, const TangentN& dA, TangentN& dtau,
+                              VecN* tau = nullptr);
+/// Forward dynamics' directional derivatives at a state where qdd = FD(q, dq, tau) is known:
+/// dqdd = M(q)^-1 (dU - d/de RNEA(q + dQ e, dq + dV e, qdd)), n x P, with M by the CRBA and its
+/// L D L' factor in the workspace (ws is scratch). dU: the torque's directions (n x P). dqdd must not
+/// be one of the inputs.
+void forward_dynamics_tangent(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq,
+                              const VecN& qdd, const TangentN& dQ, const TangentN& dV, const TangentN& dU,
+                              TangentN& dqdd);
+
 /// Kinetic energy of the links' motion plus the armature's, 1/2 dq' M(q) dq [J], from the link
 /// velocities (no mass matrix).
 double kinetic_energy(const ChainModel& model, ChainWorkspace& ws, const VecN& q, const VecN& dq);
