@@ -4,7 +4,9 @@
 // run_time: one loop for every n), and KDL's RNEA and forward dynamics on the UR5 for scale. The
 // shipped Panda (data/robots/panda.urdf, issue #20's speed bar) through load_urdf, next to KDL built
 // by kdl_parser from the same file (Tree::getChain(panda_link0, panda_link7): the seven moving
-// segments, no fixed one).
+// segments, no fixed one). The tangent kernels (inverse_dynamics_tangent with P = 7 and 27
+// directions, forward_dynamics_tangent with P = 7) on the Panda and the UR5 chain, next to the value
+// kernel they differentiate.
 // Every benchmark cycles through a pool of kPool random states. After the runs a table gives each
 // median (with --benchmark_repetitions) and its ratio to the UR kernel's, e.g.
 //   bench_chain --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -204,6 +206,39 @@ void panda_rnea(benchmark::State& st) {
   ChainWorkspace ws;
   cycle(st, [&](unsigned k) { benchmark::DoNotOptimize(inverse_dynamics(fx->panda.model, ws, s.q[k], s.dq[k], s.qdd[k])); });
 }
+// ---- the tangent kernels (Jets) ------------------------------------------------------------------
+/// P random directions of n joints (the cost does not depend on their values).
+TangentN directions(int n, int P, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  TangentN D(n, P);
+  for (int c = 0; c < P; ++c)
+    for (int i = 0; i < n; ++i) D(i, c) = uniform(rng, -1, 1);
+  return D;
+}
+/// inverse_dynamics_tangent with P directions of q, dq and qdd.
+void rnea_tangent(benchmark::State& st, const ChainModel& m, const States& s, int P) {
+  const TangentN dQ = directions(m.dof(), P, 1), dV = directions(m.dof(), P, 2), dA = directions(m.dof(), P, 3);
+  TangentN dtau;
+  VecN tau;
+  cycle(st, [&](unsigned k) {
+    inverse_dynamics_tangent(m, s.q[k], s.dq[k], s.qdd[k], dQ, dV, dA, dtau, &tau);
+    benchmark::DoNotOptimize(dtau.data());
+    benchmark::ClobberMemory();
+  });
+}
+/// forward_dynamics_tangent with P directions of q, dq and tau (at the pool's qdd: the cost does
+/// not depend on qdd being FD(q, dq, tau)).
+void fd_tangent(benchmark::State& st, const ChainModel& m, const States& s, int P) {
+  const TangentN dQ = directions(m.dof(), P, 1), dV = directions(m.dof(), P, 2), dU = directions(m.dof(), P, 3);
+  ChainWorkspace ws;
+  TangentN dqdd;
+  cycle(st, [&](unsigned k) {
+    forward_dynamics_tangent(m, ws, s.q[k], s.dq[k], s.qdd[k], dQ, dV, dU, dqdd);
+    benchmark::DoNotOptimize(dqdd.data());
+    benchmark::ClobberMemory();
+  });
+}
+
 // ---- the generic kernel ------------------------------------------------------------------------
 void chain_fd(benchmark::State& st, const std::string& chain, int n) {
   const ChainModel& m = fx->chains.at(chain);
@@ -263,6 +298,22 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("RNEA/panda_chain", panda_rnea);
   benchmark::RegisterBenchmark("FD/panda_KDL_ChainFdSolver_RNE", [](benchmark::State& st) { kdl_fd(st, fx->panda, fx->states.at(7)); });
   benchmark::RegisterBenchmark("RNEA/panda_KDL_ChainIdSolver_RNE", [](benchmark::State& st) { kdl_rnea(st, fx->panda, fx->states.at(7)); });
+  // the tangents on the Panda and the UR5 chain, named "<value kind>_tangent<P>/<value benchmark's arm>"
+  struct Tangent {
+    const char* kind;  // the value kernel's
+    int P;
+  };
+  const Tangent tangents[] = {{"RNEA", 7}, {"RNEA", 27}, {"FD", 7}};
+  const std::pair<const char*, int> tangent_arms[] = {{"panda_chain", 7}, {"chain6_fixed", 6}};
+  for (const Tangent& t : tangents)
+    for (const auto& [arm, n] : tangent_arms) {
+      const std::string name = std::string(t.kind) + "_tangent" + std::to_string(t.P) + "/" + arm;
+      const bool fd = std::string(t.kind) == "FD";
+      benchmark::RegisterBenchmark(name.c_str(), [fd, P = t.P, joints = n](benchmark::State& st) {
+        const ChainModel& m = joints == 7 ? fx->panda.model : fx->chains.at("6_fixed");
+        (fd ? fd_tangent : rnea_tangent)(st, m, fx->states.at(joints), P);
+      });
+    }
 
   CollectingReporter reporter(isatty(STDOUT_FILENO) ? benchmark::ConsoleReporter::OO_Color
                                                     : benchmark::ConsoleReporter::OO_None);
@@ -292,6 +343,17 @@ int main(int argc, char** argv) {
       const double t = reporter.time(std::string(kind) + "/" + ours);
       const double k = reporter.time(std::string(kind) + "/" + arm + "_" + kdl_name);
       if (t > 0 && k > 0) std::printf("%-6s %-7s %12.1f %12.1f %8.2f\n", kind, arm.c_str(), t, k, k / t);
+    }
+  std::printf("\ntangent kernels against the value kernel they differentiate (Jets of 8 directions a pass;\n"
+              "panda_chain = the Panda, chain6_fixed = the UR5 chain)\n");
+  std::printf("%-16s %-13s %13s %11s %9s %13s\n", "", "arm", "tangent [ns]", "value [ns]", "ratio", "ratio / P");
+  for (const Tangent& t : tangents)
+    for (const auto& arm_joints : tangent_arms) {
+      const char* arm = arm_joints.first;
+      const std::string kind = std::string(t.kind) + "_tangent" + std::to_string(t.P);
+      const double d = reporter.time(kind + "/" + arm), v = reporter.time(std::string(t.kind) + "/" + arm);
+      if (d > 0 && v > 0)
+        std::printf("%-16s %-13s %13.1f %11.1f %9.2f %13.2f\n", kind.c_str(), arm, d, v, d / v, d / v / t.P);
     }
   benchmark::Shutdown();
   return 0;
