@@ -188,6 +188,8 @@ if(SMCTUNE_SANITIZE)
 endif()
 # the generic N-joint chain kernels against the UR kernels, KDL and hand computations
 smctune_test(test_chain test_chain.cpp)
+# exact derivatives of the closed loop against central differences (docs/GRADIENTS.md)
+smctune_test(test_gradients test_gradients.cpp)
 target_include_directories(test_chain PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(test_chain PRIVATE ${orocos_kdl_LIBRARIES})
 # the chain's tangent kernels (Jets) against central differences of its double kernels, and by hand

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "experiment_error.hpp"
+#include "short_run.hpp"
 #include "smctune/cost.hpp"
 #include "smctune/dynamics.hpp"
 #include "smctune/gains_space.hpp"
@@ -23,13 +24,6 @@ using namespace smctune;
 using nlohmann::json;
 
 namespace {
-
-Experiment short_run(const std::string& name, double duration = 0.3) {
-  Experiment e = load_experiment(name);
-  e.reference.duration = duration;
-  e.sim.metrics.steady_after = 0;
-  return e;
-}
 
 SimResult run(const Experiment& e, const Gains& g, Trace& tr) {
   const PreparedExperiment px(e, "test");

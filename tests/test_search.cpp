@@ -515,7 +515,7 @@ std::string message_of(const std::function<void()>& f) {
 TEST(Search, AlgorithmNamesConvertBothWays) {
   const std::vector<std::string> expected = {"gn_esch",  "gn_isres", "gn_crs2_lm", "gn_direct_l", "gn_mlsl_lds",
                                              "ln_bobyqa", "ln_sbplx", "ceres",      "pg_cmaes",    "pg_sade",
-                                             "pg_pso",    "random",   "polish"};
+                                             "pg_pso",    "random",   "polish",     "ld_mma",      "ld_slsqp"};
   EXPECT_EQ(algorithm_names(), expected);
   for (const std::string& name : expected)
     EXPECT_EQ(to_string(algorithm_from_string(name, Where("f.json", "algorithm"))), name);

@@ -19,6 +19,16 @@ VecN ChainArmModel::friction_torque(const VecN& dq) const {
   return f;
 }
 
+VecN ChainArmModel::friction_slope(const VecN& dq) const {
+  const double v0 = robot_.friction.coulomb_velocity;
+  VecN f(dof());
+  for (int i = 0; i < dof(); ++i) {
+    const double t = std::tanh(dq[i] / v0);
+    f[i] = robot_.friction.viscous[i] + robot_.friction.coulomb[i] * (1 - t * t) / v0;
+  }
+  return f;
+}
+
 Authority switching_authority(const ChainArmModel& model, const VecN& q) {
   ChainWorkspace ws;
   const MatN M = mass_matrix(model.chain(), ws, q);

@@ -213,11 +213,10 @@ std::unique_ptr<ChainController> make_controller(const ChainArmModel& model, con
   return gains.law().make_chain(model, gains);
 }
 
-double signed_power(double x, double r) { return law_detail::sign(x) * std::pow(std::abs(x), r); }
+double signed_power(double x, double r) { return law_detail::spow(x, r); }
 
 double reaching_sat(double s, double h) {
-  // eq. (23) with phi = 1/h, so that sat is continuous at |s| = phi
-  return std::abs(s) * h >= 1.0 ? law_detail::sign(s) : h * s;
+  return law_detail::sat(s, h);  // eq. (23) with phi = 1/h, so that sat is continuous at |s| = phi
 }
 
 }  // namespace smctune

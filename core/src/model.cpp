@@ -94,6 +94,15 @@ Vec6 JointFriction::torque(const Vec6& dq) const {
   return f;
 }
 
+Vec6 JointFriction::slope(const Vec6& dq) const {
+  Vec6 f;
+  for (int i = 0; i < kDof; ++i) {
+    const double t = std::tanh(dq[i] / coulomb_velocity);
+    f[i] = viscous[i] + coulomb[i] * (1 - t * t) / coulomb_velocity;
+  }
+  return f;
+}
+
 RobotParams robot_params_from_json(const json& doc, const Where& at) {
   RobotParams p;
   read_fields(doc, at, p);

@@ -158,10 +158,70 @@ struct BasicPlantIntegrator<Arm>::Impl {
 
   const bool has_friction;
 
-  Impl(const Model& m, const IntegratorOptions& o, double actuator_lag)
+  // The tangent (docs/GRADIENTS.md): P directions of S = d(q, dq, tau_a)/d theta after the state in
+  // y, each n x P column-major; the held torque's tangent; the chain kernels that differentiate.
+  const int directions;
+  const ChainModel* tangent_model = nullptr;
+  ChainWorkspace tangent_ws;
+  StateTangent tangent;
+  const TangentN* held_tangent = nullptr;
+  TangentN stage_q, stage_dq, torque_tangent, qdd_tangent;  // scratch of the right-hand side
+
+  Impl(const Model& m, const IntegratorOptions& o, double actuator_lag, const ChainModel* tm = nullptr, int p = 0)
       : model(m), options(o), lag(actuator_lag), n(dof(m)), length((actuator_lag > 0 ? 3 : 2) * dof(m)),
         substeps(o.substeps),
-        has_friction(smctune::has_friction(m)) {}
+        has_friction(smctune::has_friction(m)), directions(p), tangent_model(tm) {
+    tangent.q.setZero(n, p);
+    tangent.dq.setZero(n, p);
+    tangent.tau_a.setZero(lag > 0 ? n : 0, p);
+  }
+  /// The state's length in y, the tangent's included.
+  int total_length() const { return length * (1 + directions); }
+  /// Block b of the tangent in y: 0 q, 1 dq, 2 tau_a (n x P, column-major).
+  double* tangent_block(double* x, int b) const { return x + length + b * n * directions; }
+
+  /// The tangent's right-hand side: dSq = Sdq, dSdq = FD's tangent (the joint torque's tangent less
+  /// the friction's slope times Sdq), dSa = (command's - Sa) / T_a.
+  void tangent_rhs(const double* x, double* dx, const Vec& dq, const Vec& qdd) {
+    const int p = directions;
+    using Block = Eigen::Map<const Eigen::MatrixXd>;
+    const Block Sq(tangent_block(const_cast<double*>(x), 0), n, p), Sdq(tangent_block(const_cast<double*>(x), 1), n, p);
+    Eigen::Map<Eigen::MatrixXd>(tangent_block(dx, 0), n, p) = Sdq;
+    stage_q = Sq;  // in the kernels' fixed-capacity form
+    stage_dq = Sdq;
+    if (lag > 0) {
+      const Block Sa(tangent_block(const_cast<double*>(x), 2), n, p);
+      torque_tangent = Sa;
+      Eigen::Map<Eigen::MatrixXd>(tangent_block(dx, 2), n, p) = (*held_tangent - Sa) / lag;
+    } else {
+      torque_tangent = *held_tangent;
+    }
+    if (has_friction) torque_tangent -= friction_slope(model, dq).asDiagonal() * stage_dq;
+    forward_dynamics_tangent(*tangent_model, tangent_ws, VecN(q_of(x)), VecN(dq), VecN(qdd), stage_q, stage_dq,
+                             torque_tangent, qdd_tangent);
+    Eigen::Map<Eigen::MatrixXd>(tangent_block(dx, 1), n, p) = qdd_tangent;
+  }
+  Eigen::Map<const Vec> q_of(const double* x) const { return Eigen::Map<const Vec>(x, n); }
+  /// The tangent into y (a restart) and back (after an advance).
+  void load_tangent(double* x) {
+    if (directions == 0) return;
+    Eigen::Map<Eigen::MatrixXd>(tangent_block(x, 0), n, directions) = tangent.q;
+    Eigen::Map<Eigen::MatrixXd>(tangent_block(x, 1), n, directions) = tangent.dq;
+    if (lag > 0) Eigen::Map<Eigen::MatrixXd>(tangent_block(x, 2), n, directions) = tangent.tau_a;
+  }
+  bool tangent_held(const double* x) const {
+    if (directions == 0) return true;
+    const auto same = [&](int b, const TangentN& t) {
+      return std::memcmp(tangent_block(const_cast<double*>(x), b), t.data(), n * directions * sizeof(double)) == 0;
+    };
+    return same(0, tangent.q) && same(1, tangent.dq) && (lag == 0 || same(2, tangent.tau_a));
+  }
+  void save_tangent(double* x) {
+    if (directions == 0) return;
+    tangent.q = Eigen::Map<const Eigen::MatrixXd>(tangent_block(x, 0), n, directions);
+    tangent.dq = Eigen::Map<const Eigen::MatrixXd>(tangent_block(x, 1), n, directions);
+    if (lag > 0) tangent.tau_a = Eigen::Map<const Eigen::MatrixXd>(tangent_block(x, 2), n, directions);
+  }
   /// The joints, known at compile time on a UR set.
   int joints() const {
     if constexpr (Arm::kJoints > 0) return Arm::kJoints;
@@ -199,6 +259,7 @@ struct BasicPlantIntegrator<Arm>::Impl {
       Eigen::Map<Vec> dq_out(dx, n), qdd_out(dx + n, n);
       dq_out = dq;
       qdd_out = qdd;
+      if (self->directions > 0) self->tangent_rhs(x, dx, Vec(dq), qdd);
       return 0;
     } catch (...) {
       return -1;
@@ -223,16 +284,33 @@ struct BasicPlantIntegrator<Arm>::Impl {
 template <class Arm>
 BasicPlantIntegrator<Arm>::BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options,
                                                 double actuator_lag)
-    : impl_(std::make_unique<Impl>(plant, options, actuator_lag)) {
+    : BasicPlantIntegrator(plant, options, actuator_lag, nullptr, 0) {}
+
+template <class Arm>
+BasicPlantIntegrator<Arm>::BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options,
+                                                double actuator_lag, const ChainModel& tangent_model, int directions)
+    : BasicPlantIntegrator(plant, options, actuator_lag, &tangent_model, directions) {
+  if (options.method != IntegratorMethod::rk4)
+    throw std::invalid_argument("PlantIntegrator: a tangent needs the rk4 method");
+  if (directions < 1 || directions > kMaxTangentDirections || tangent_model.dof() != impl_->n)
+    throw std::invalid_argument("PlantIntegrator: bad tangent directions or model");
+}
+
+template <class Arm>
+BasicPlantIntegrator<Arm>::BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options,
+                                                double actuator_lag, const ChainModel* tangent_model, int directions)
+    : impl_(std::make_unique<Impl>(plant, options, actuator_lag, tangent_model, directions)) {
   options.validate(Where("integrator options", "simulation"));
   if (!(actuator_lag >= 0 && std::isfinite(actuator_lag)))
     throw std::invalid_argument("PlantIntegrator: actuator lag must be finite and >= 0");
   Impl& s = *impl_;
   if (SUNContext_Create(nullptr, &s.ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
-  s.y = N_VNew_Serial(s.length, s.ctx);
+  s.y = N_VNew_Serial(s.total_length(), s.ctx);
   if (!s.y) throw std::runtime_error("N_VNew_Serial failed");
   N_VConst(0.0, s.y);
-  detail::use_fixed_length_ops(s.y);  // ARKStep's vectors are clones of y and inherit its operations
+  // ARKStep's vectors are clones of y and inherit its operations; with a tangent, SUNDIALS' own,
+  // which do element by element what the fixed-length ones do (so the state keeps its bits)
+  if (directions == 0) detail::use_fixed_length_ops(s.y);
   s.mem = ARKStepCreate(&Impl::rhs, nullptr, 0.0, s.y, s.ctx);
   if (!s.mem) throw std::runtime_error("ARKStepCreate failed");
   ARKStepSetUserData(s.mem, &s);
@@ -267,6 +345,13 @@ void BasicPlantIntegrator<Arm>::set_substeps(int substeps) {
   if (substeps < 1 || substeps > kMaxSubsteps) throw std::logic_error("PlantIntegrator: substeps out of range");
   impl_->substeps = substeps;
 }
+
+template <class Arm>
+typename BasicPlantIntegrator<Arm>::StateTangent& BasicPlantIntegrator<Arm>::state_tangent() {
+  return impl_->tangent;
+}
+template <class Arm>
+void BasicPlantIntegrator<Arm>::hold_tangent(const TangentN& torque) { impl_->held_tangent = &torque; }
 
 template <class Arm>
 long BasicPlantIntegrator<Arm>::rhs_evaluations() const { return impl_->rhs_evals; }
@@ -315,13 +400,14 @@ bool BasicPlantIntegrator<Arm>::advance(double t0, double t1, const Vec& tau, Ve
   const bool resume = s.options.method == IntegratorMethod::rk4 && s.held && t0 == s.t_held &&
                       std::memcmp(x, q.data(), n * sizeof(double)) == 0 &&
                       std::memcmp(x + n, dq.data(), n * sizeof(double)) == 0 &&
-                      (!tau_a || std::memcmp(x + 2 * n, tau_a->data(), n * sizeof(double)) == 0);
+                      (!tau_a || std::memcmp(x + 2 * n, tau_a->data(), n * sizeof(double)) == 0) && s.tangent_held(x);
   s.held = false;
   int flag = ARK_SUCCESS;
   if (!resume) {
     q_state = q;
     dq_state = dq;
     if (tau_a) Eigen::Map<Vec>(x + 2 * n, n) = *tau_a;
+    s.load_tangent(x);
     flag = ARKStepReset(s.mem, t0, s.y);  // also clears the stop time
     s.stop_time_set = false;
     ++s.restarts;
@@ -362,6 +448,7 @@ bool BasicPlantIntegrator<Arm>::advance(double t0, double t1, const Vec& tau, Ve
   q = q_state;
   dq = dq_state;
   if (tau_a) *tau_a = Eigen::Map<const Vec>(x + 2 * n, n);
+  s.save_tangent(x);
   if (!q.allFinite() || !dq.allFinite() || (tau_a && !tau_a->allFinite())) {
     error_ = "non-finite plant state at t = " + std::to_string(t1);
     return false;

@@ -11,6 +11,8 @@
 #include "smctune/kinematics.hpp"
 #include "smctune/mujoco.hpp"
 
+#include "loop_tangent.hpp"
+
 namespace smctune {
 
 using nlohmann::json;
@@ -106,6 +108,30 @@ std::unique_ptr<ChainPlant> make_plant(const PreparedExperiment& px, const Chain
   return std::make_unique<ChainPlantIntegrator>(plant, px.experiment.sim.integrator, lag);
 }
 
+/// The value path's tangent policy (loop_tangent.hpp): none.
+template <class Arm>
+struct NoTangent {
+  using Vec = typename Arm::Vec;
+  template <class Model>
+  auto make_plant(const PreparedExperiment& px, const Model& plant, double lag) {
+    return smctune::make_plant(px, plant, lag);
+  }
+  void start(const LoopProfile*, const BasicTransport<Vec>*) {}
+  void read(const BasicSensor<Vec>*, bool) {}
+  void command(BasicController<Arm>&, const BasicControlInput<Arm>&, double) {}
+  void saturate(const BasicControlOutput<Arm>&) {}
+  void push(const BasicTransport<Vec>&, const Vec&) {}
+  void hold(bool) {}
+  void record(const Vec&, const Vec&, const Vec3&, const Vec3&, const Vec*) {}
+  void finish(const Metrics&, bool) {}
+};
+
+template <class Arm>
+SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controller, Trace& tr) {
+  NoTangent<Arm> none;
+  return run_loop(px, controller, tr, none);
+}
+
 /// The experiment's plant and controller model of the arm kind `Arm`.
 const RobotModel& plant_of(const PreparedExperiment& px, UrArm) { return *px.plant; }
 const ChainArmModel& plant_of(const PreparedExperiment& px, ChainArm) { return *px.chain_plant; }
@@ -132,6 +158,12 @@ void fill_input(BasicControlInput<Arm>& in, const PreparedExperiment& px, std::s
   else in.tau_d_known.setZero();
 }
 
+/// Under a real loop, what acts on the joints just after t_k: the actuator's torque, or the held command.
+template <class Vec>
+const Vec& applied_torque(const BasicTransport<Vec>& transport, double lag, const Vec& tau_a) {
+  return lag > 0 ? tau_a : transport.split() > 0 ? transport.older() : transport.newer();
+}
+
 /// What the loop records at sample k: the state, the reference, the command and the torques, and
 /// under a real loop what the controller read and what acts on the joints just after t_k (the
 /// actuator's torque, or the held command).
@@ -154,7 +186,7 @@ void record(Trace& tr, const PreparedExperiment& px, std::size_t k, const Vec& q
   if (transport) {
     tr.q_m.push_back(in.q);
     tr.dq_m.push_back(in.dq);
-    tr.tau_applied.push_back(lag > 0 ? tau_a : transport->split() > 0 ? transport->older() : transport->newer());
+    tr.tau_applied.push_back(applied_torque(*transport, lag, tau_a));
   }
 }
 
@@ -175,10 +207,11 @@ struct RealPeriod {
 
 /// Advances the plant through a real loop's period: one held torque per part, [t_k, t_k + split)
 /// the older command, then the newer (the model terms M, nle of the sample only for the first).
-template <class Arm, class Vec = typename Arm::Vec, class Mat = typename Arm::Mat>
+template <class Arm, class Tangent, class Vec = typename Arm::Vec, class Mat = typename Arm::Mat>
 bool advance_real_loop(BasicPlant<Arm>& plant, const BasicTransport<Vec>& transport, const RealPeriod& p, const Mat* M,
-                       const Vec* nle, const Vec& tau_d, Vec& q, Vec& dq, Vec& tau_a) {
+                       const Vec* nle, const Vec& tau_d, Vec& q, Vec& dq, Vec& tau_a, Tangent& tangent) {
   auto part = [&](double a, double b, const Vec& held, bool at_sample) {
+    tangent.hold(&held == &transport.older());
     const Mat* m = at_sample ? M : nullptr;
     const Vec* c = at_sample ? nle : nullptr;
     if (p.lag > 0) return plant.advance_actuated(a, b, held, tau_d, q, dq, tau_a, m, c);
@@ -192,8 +225,8 @@ bool advance_real_loop(BasicPlant<Arm>& plant, const BasicTransport<Vec>& transp
   return first && part(p.t + split, p.t1, transport.newer(), false);
 }
 
-template <class Arm>
-SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controller, Trace& tr) {
+template <class Arm, class Tangent>
+SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controller, Trace& tr, Tangent& tangent) {
   using Vec = typename Arm::Vec;
   using Mat = typename Arm::Mat;
   const Experiment& ex = px.experiment;
@@ -206,7 +239,7 @@ SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controlle
   // always has, bit for bit.
   const LoopProfile* loop = ex.loop && !ex.loop->ideal() ? &*ex.loop : nullptr;
   const double lag = loop ? loop->actuator_time_constant : 0.0;
-  const auto plant_engine = make_plant(px, plant_model, lag);
+  const auto plant_engine = tangent.make_plant(px, plant_model, lag);
   BasicPlant<Arm>& plant = *plant_engine;
   typename Arm::Workspace ws;
   Disturbance disturbance(ex.disturbance);
@@ -231,6 +264,7 @@ SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controlle
     tau_a = hold;
     split_substeps(ex.sim.integrator.substeps, transport->split(), ref.dt, first_part_steps, second_part_steps);
   }
+  tangent.start(loop, loop ? &*transport : nullptr);
   // The controller's M and C dq + G belong to the plant's state only when it reads that state.
   const bool reuse_terms = px.plant_is_controller_model && (!loop || loop->exact_sensor());
   BasicControlInput<Arm> in(joints);
@@ -240,25 +274,33 @@ SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controlle
     const double t = ref.t[k];
     const Vec tau_d = ex.disturbance.enabled ? Vec(disturbance.next(joints)) : no_disturbance;
     fill_input(in, px, k, q, dq, tau_d, loop ? &*sensor : nullptr);
+    tangent.read(loop ? &*sensor : nullptr, k == 0);
+    tangent.command(controller, in, ref.dt);
     controller.compute(in, ref.dt, out);
     if (!out.tau_cmd.allFinite() || !out.s.allFinite()) {  // e.g. absurd gains overflow
       res.status = RunStatus::failed;
       res.reason = "non-finite controller torque at t = " + seconds(t) + " s";
       break;
     }
-    if (loop) transport->push(out.tau);
+    tangent.saturate(out);
+    if (loop) {
+      transport->push(out.tau);
+      tangent.push(*transport, out.tau);
+    }
 
     record(tr, px, k, q, dq, in, out, tau_d, loop ? &*transport : nullptr, lag, tau_a,
            tool_position(plant_model, ws, q));
+    tangent.record(q, out.tau, tr.p.back(), ref.p_d[k], loop ? &applied_torque(*transport, lag, tau_a) : nullptr);
     res.t_end = t;
     if (k + 1 == n) break;
 
     const double t1 = ref.t[k + 1];
     const Mat* M = reuse_terms && out.model_terms ? &out.M : nullptr;
+    if (!loop) tangent.hold(false);
     const bool advanced =
         !loop ? (M ? plant.advance(t, t1, out.tau + tau_d, q, dq, *M, out.nle) : plant.advance(t, t1, out.tau + tau_d, q, dq))
               : advance_real_loop(plant, *transport, {t, t1, lag, first_part_steps, second_part_steps}, M,
-                                  M ? &out.nle : nullptr, tau_d, q, dq, tau_a);
+                                  M ? &out.nle : nullptr, tau_d, q, dq, tau_a, tangent);
     if (!advanced) {
       res.status = RunStatus::failed;
       res.reason = "integrator: " + plant.error();
@@ -273,6 +315,7 @@ SimResult run_loop(const PreparedExperiment& px, BasicController<Arm>& controlle
   }
   res.rhs_evaluations = plant.rhs_evaluations();
   res.metrics = compute_metrics(tr, px.torque_limit(), ex.sim.metrics);
+  tangent.finish(res.metrics, tr.real_loop);
   return res;
 }
 
@@ -296,6 +339,40 @@ SimResult simulate(const PreparedExperiment& px, const Gains& gains, Trace& trac
   }
   const auto controller = make_controller(*px.controller_model, gains);
   return simulate(px, *controller, trace);
+}
+
+void check_tangent(const Experiment& e, const Where& at) {
+  if (e.plant.engine != PlantEngine::smctune)
+    (at / "plant" / "engine").fail("exact derivatives need our engine (\"smctune\"): MuJoCo's steps are not differentiated",
+                                   std::string("\"") + to_string(e.plant.engine) + "\"");
+  if (e.sim.integrator.method != IntegratorMethod::rk4)
+    (at / "simulation" / "integrator")
+        .fail("exact derivatives need the fixed-step \"rk4\" method (an adaptive step's choice is not differentiated)",
+              std::string("\"") + to_string(e.sim.integrator.method) + "\"");
+}
+
+SimResult simulate_tangent(const PreparedExperiment& px, const Gains& gains, const GainsTangent& dg, Trace& trace,
+                           MetricsTangent& out) {
+  check_tangent(px.experiment, Where(px.experiment.name.empty() ? "experiment" : px.experiment.name, ""));
+  const int n = px.joints();
+  gains.check_joints(n, Where("gains", ""));
+  const int p = dg.empty() ? 0 : static_cast<int>(dg.front().cols());
+  if (dg.size() != gains.law().gains.size() || p < 1 || p > kMaxTangentDirections)
+    throw std::invalid_argument("simulate_tangent: one tangent per gain of " + std::string(gains.name()) +
+                                " with 1 to " + std::to_string(kMaxTangentDirections) + " directions");
+  for (const TangentN& t : dg)
+    if (t.rows() != n || t.cols() != p)
+      throw std::invalid_argument("simulate_tangent: gain tangents must be " + std::to_string(n) + " x " +
+                                  std::to_string(p));
+  const double dt = px.reference.dt;
+  if (px.is_urdf()) {
+    const auto controller = make_controller(*px.chain_controller_model, gains);
+    detail::LoopTangent<ChainArm> tangent(*px.chain_plant, *px.chain_controller_model, dg, n, dt, out);
+    return run_loop<ChainArm>(px, *controller, trace, tangent);
+  }
+  const auto controller = make_controller(*px.controller_model, gains);
+  detail::LoopTangent<UrArm> tangent(*px.plant, *px.controller_model, dg, n, dt, out);
+  return run_loop<UrArm>(px, *controller, trace, tangent);
 }
 
 }  // namespace smctune

@@ -1,6 +1,7 @@
 #include "smctune/cost.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <exception>
 #include <map>
@@ -218,6 +219,24 @@ std::size_t ScenarioSet::size() const { return scenarios_.size(); }
 
 CostBreakdown ScenarioSet::evaluate(const Gains& gains) const { return evaluate(std::vector<Gains>{gains})[0]; }
 
+void check_tangent(const CostSpec& cost, const Catalogue& c, const Where& at) {
+  check_tangent(cost.weights, at / "weights");
+  for (std::size_t i = 0; i < cost.scenarios.size(); ++i) {
+    const ScenarioSpec& s = cost.scenarios[i];
+    Experiment e = s.base ? *s.base : load_experiment(s.experiment, c);
+    if (s.plant) e.plant = *s.plant;
+    try {
+      check_tangent(e, (at / "scenarios")[i]);
+    } catch (const InputError& err) {
+      throw InputError(std::string(err.what()) + " (scenario " + s.label() + ")");
+    }
+  }
+}
+
+std::size_t ScenarioSet::counted_scenarios() const {
+  return aggregation_ == Aggregation::mean ? size() : aggregation_ == Aggregation::worst ? 1 : cvar_count(weights_.cvar_alpha, size());
+}
+
 namespace {
 
 /// Hands every number of a struct's field list (fields.hpp) to f(double&), counts and flags
@@ -286,7 +305,52 @@ std::size_t unpack(ScenarioCost& c, const std::vector<double>& in, std::size_t a
   return at;
 }
 
+double duration_of(const PreparedExperiment& px) {  // = metrics.duration of a completed run
+  return static_cast<double>(px.reference.size()) * px.reference.dt;
+}
+ChatteringMeasure measure_of(const CostWeights& w) {
+  return w.chattering_measure.value_or(ChatteringMeasure::torque_variation);
+}
+
+/// A run's cost terms (docs/TUNING.md); the label is the caller's.
+ScenarioCost score(const PreparedExperiment& px, const SimResult& r, const CostWeights& w) {
+  ScenarioCost c;
+  const double T = duration_of(px);
+  c.status = r.status;
+  c.reason = r.reason;
+  c.t_end = r.t_end;
+  c.metrics = r.metrics;
+  c.tracking = w.tracking * r.metrics.tool_rms / w.tracking_scale;
+  c.chattering = w.chattering * chattering_value(r.metrics, measure_of(w)) / w.chattering_scale;
+  c.effort = w.effort * r.metrics.effort_total / (w.effort_scale * T);
+  c.saturation = w.saturation * r.metrics.saturation_time_any / T;
+  c.failure = r.status == RunStatus::failed ? w.failure * (1 + (T - r.t_end) / T) : 0.0;
+  c.total = c.tracking + c.chattering + c.effort + c.saturation + c.failure;
+  return c;
+}
+
+/// The derivatives of score's five terms (tracking, chattering, effort, saturation, failure) along
+/// the run's tangent: the last two are piecewise constant (zero).
+std::array<Eigen::VectorXd, 5> score_tangent(const PreparedExperiment& px, const MetricsTangent& d, const CostWeights& w) {
+  const double T = duration_of(px);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(d.tool_rms.size());
+  const ChatteringMeasure measure = measure_of(w);
+  const Eigen::VectorXd& chattering =
+      measure == ChatteringMeasure::torque_variation ? d.torque_variation_total : d.applied_torque_variation_total;
+  return {w.tracking / w.tracking_scale * d.tool_rms, w.chattering / w.chattering_scale * chattering,
+          w.effort / (w.effort_scale * T) * d.effort_total, zero, zero};
+}
+
 }  // namespace
+
+void check_tangent(const CostWeights& w, const Where& at) {
+  const ChatteringMeasure measure = measure_of(w);
+  if (measure != ChatteringMeasure::torque_variation && measure != ChatteringMeasure::applied_torque_variation)
+    (at / "chattering_measure")
+        .fail("exact derivatives cover torque_variation and applied_torque_variation (an averaged power's "
+              "spectrum is not differentiated)",
+              std::string("\"") + enum_name(measure) + "\"");
+}
 
 int ScenarioSet::joints() const { return scenarios_.empty() ? kDof : scenarios_.front()->px.joints(); }
 
@@ -308,21 +372,7 @@ std::vector<CostBreakdown> ScenarioSet::evaluate(const std::vector<Gains>& candi
     const int i = t % m;
     const PreparedExperiment& px = scenarios_[static_cast<std::size_t>(i)]->px;
     const SimResult r = simulate(px, candidates[static_cast<std::size_t>(t / m)], trace);
-    ScenarioCost& c = out[static_cast<std::size_t>(t / m)].scenarios[static_cast<std::size_t>(i)];
-    const CostWeights& w = weights_;
-    const double T = static_cast<double>(px.reference.size()) * px.reference.dt;  // = metrics.duration
-    c.status = r.status;
-    c.reason = r.reason;
-    c.t_end = r.t_end;
-    c.metrics = r.metrics;
-    c.tracking = w.tracking * r.metrics.tool_rms / w.tracking_scale;
-    c.chattering = w.chattering *
-                   chattering_value(r.metrics, w.chattering_measure.value_or(ChatteringMeasure::torque_variation)) /
-                   w.chattering_scale;
-    c.effort = w.effort * r.metrics.effort_total / (w.effort_scale * T);
-    c.saturation = w.saturation * r.metrics.saturation_time_any / T;
-    c.failure = r.status == RunStatus::failed ? w.failure * (1 + (T - r.t_end) / T) : 0.0;
-    c.total = c.tracking + c.chattering + c.effort + c.saturation + c.failure;
+    out[static_cast<std::size_t>(t / m)].scenarios[static_cast<std::size_t>(i)] = score(px, r, weights_);
   } catch (...) {
     errors[static_cast<std::size_t>(t)] = std::current_exception();
   }
@@ -347,9 +397,8 @@ std::vector<CostBreakdown> ScenarioSet::evaluate(const std::vector<Gains>& candi
   return out;
 }
 
-void ScenarioSet::aggregate(CostBreakdown& b) const {
+std::vector<std::size_t> ScenarioSet::counted(const CostBreakdown& b) const {
   const std::size_t m = b.scenarios.size();
-  // the scenarios that count, by index: all (mean), the worst one, or the worst ceil(alpha m)
   std::vector<std::size_t> chosen(m);
   for (std::size_t i = 0; i < m; ++i) chosen[i] = i;
   if (aggregation_ != Aggregation::mean) {
@@ -359,6 +408,54 @@ void ScenarioSet::aggregate(CostBreakdown& b) const {
     chosen.resize(k);
     std::sort(chosen.begin(), chosen.end());  // summed in index order
   }
+  return chosen;
+}
+
+CostBreakdown ScenarioSet::tangent(const Gains& gains, const GainsTangent& dg, CostTangent& out) const {
+  const int m = static_cast<int>(scenarios_.size());
+  const int p = dg.empty() ? 0 : static_cast<int>(dg.front().cols());
+  CostBreakdown b;
+  b.scenarios.resize(static_cast<std::size_t>(m));
+  std::vector<std::array<Eigen::VectorXd, 5>> terms(static_cast<std::size_t>(m));
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(m));
+  // every rank runs every scenario (the tangents are not exchanged): the same numbers on each
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
+  for (int i = 0; i < m; ++i) try {
+    thread_local Trace trace;
+    const auto k = static_cast<std::size_t>(i);
+    const PreparedExperiment& px = scenarios_[k]->px;
+    MetricsTangent d;
+    const SimResult r = simulate_tangent(px, gains, dg, trace, d);
+    b.scenarios[k] = score(px, r, weights_);
+    terms[k] = score_tangent(px, d, weights_);
+  } catch (...) {
+    errors[static_cast<std::size_t>(i)] = std::current_exception();
+  }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+  for (int i = 0; i < m; ++i) b.scenarios[static_cast<std::size_t>(i)].label = scenarios_[static_cast<std::size_t>(i)]->label;
+  aggregate(b);
+  // residual r = sqrt(term / m): dr = dterm / (2 m r), taken as 0 where r = 0 (a term at its minimum)
+  out.residuals.setZero(residual_count(), p);
+  out.scenario_totals.setZero(m, p);
+  for (int i = 0; i < m; ++i) {
+    const ScenarioCost& c = b.scenarios[static_cast<std::size_t>(i)];
+    const double values[5] = {c.tracking, c.chattering, c.effort, c.saturation, c.failure};
+    for (int t = 0; t < 5; ++t) {
+      const Eigen::VectorXd& d = terms[static_cast<std::size_t>(i)][static_cast<std::size_t>(t)];
+      const double r = std::sqrt(values[t] / m);
+      if (r > 0) out.residuals.row(5 * i + t) = d.transpose() / (2 * m * r);
+      out.scenario_totals.row(i) += d.transpose();
+    }
+  }
+  const std::vector<std::size_t> chosen = counted(b);
+  out.total.setZero(p);
+  for (const std::size_t i : chosen) out.total += out.scenario_totals.row(static_cast<Eigen::Index>(i)).transpose() / static_cast<double>(chosen.size());
+  return b;
+}
+
+void ScenarioSet::aggregate(CostBreakdown& b) const {
+  const std::vector<std::size_t> chosen = counted(b);  // all (mean), the worst, or the worst ceil(alpha m)
   const double n = static_cast<double>(chosen.size());
   b.total = b.tracking = b.chattering = b.effort = b.saturation = b.failure = 0;
   for (const std::size_t i : chosen) {

@@ -103,6 +103,20 @@ Eigen::VectorXd GainsSpace::extract(const Gains& gains) const {
   return x;
 }
 
+GainsTangent GainsSpace::unit_tangent(const Eigen::VectorXd& u) const {
+  GainsTangent dg(law().gains.size(), TangentN::Zero(joints_, size()));
+  const Eigen::VectorXd x = space_.from_unit(u);
+  for (int i = 0; i < size(); ++i) {
+    const Parameter& p = space_.parameters()[static_cast<std::size_t>(i)];
+    const auto [gain, joint] = split_name(p.name);
+    const double dx = p.scale == Scale::log ? x[i] * std::log(p.upper / p.lower) : p.upper - p.lower;
+    TangentN& t = dg[static_cast<std::size_t>(law().index(gain))];
+    if (joint < 0) t.col(i).setConstant(dx);
+    else t(joint, i) = dx;
+  }
+  return dg;
+}
+
 GainsSpace default_gains_space(const LawDescriptor& law, const std::vector<std::string>& per_joint) {
   return gains_space_from_json(json{{"per_joint", per_joint}}, paper_gains(law), Where("default space", "space"));
 }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -133,6 +134,26 @@ struct CeresResiduals {
   }
 };
 
+/// The same residuals with their exact Jacobian (Objective::residual_jacobian): dr/dv = dr/du.
+class ExactResiduals final : public ceres::CostFunction {
+ public:
+  ExactResiduals(StageRun& run, const Eigen::VectorXd& u0, const std::vector<double>& v0, int residuals)
+      : map_{&run, std::vector<double>(u0.data(), u0.data() + u0.size()), v0, std::vector<double>(v0.size())} {
+    set_num_residuals(residuals);
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(v0.size()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!(jacobians && jacobians[0])) return map_(parameters, residuals);
+    std::vector<double>& u = map_.u;
+    for (std::size_t i = 0; i < u.size(); ++i)
+      u[i] = parameters[0][i] == map_.v0[i] ? map_.u0[i] : parameters[0][i] - 1.0;
+    return map_.run->residual_jacobian_at(u.data(), residuals, jacobians[0]);
+  }
+
+ private:
+  CeresResiduals map_;
+};
+
 /// Ends the solve at the end of an iteration when the stage must stop (flag, budget, clock, error).
 class CeresStopCallback : public ceres::IterationCallback {
  public:
@@ -151,14 +172,20 @@ std::string run_ceres(StageRun& run, const Objective& objective, const StageOpti
   std::vector<double> x(start.data(), start.data() + n);
   for (double& v : x) v += 1.0;  // see CeresResiduals
 
-  ceres::NumericDiffOptions diff;
-  diff.relative_step_size = options.ceres_relative_step;
-  auto* cost = new ceres::DynamicNumericDiffCostFunction<CeresResiduals, ceres::CENTRAL>(
-      new CeresResiduals{&run, std::vector<double>(start.data(), start.data() + n), x,
-                         std::vector<double>(static_cast<std::size_t>(n))},
-      ceres::TAKE_OWNERSHIP, diff);
-  cost->AddParameterBlock(n);
-  cost->SetNumResiduals(objective.residual_count);
+  ceres::CostFunction* cost = nullptr;
+  if (options.jacobian == JacobianKind::exact) {
+    cost = new ExactResiduals(run, start, x, objective.residual_count);
+  } else {
+    ceres::NumericDiffOptions diff;
+    diff.relative_step_size = options.ceres_relative_step;
+    auto* numeric = new ceres::DynamicNumericDiffCostFunction<CeresResiduals, ceres::CENTRAL>(
+        new CeresResiduals{&run, std::vector<double>(start.data(), start.data() + n), x,
+                           std::vector<double>(static_cast<std::size_t>(n))},
+        ceres::TAKE_OWNERSHIP, diff);
+    numeric->AddParameterBlock(n);
+    numeric->SetNumResiduals(objective.residual_count);
+    cost = numeric;
+  }
 
   ceres::Problem problem;  // owns `cost`
   problem.AddResidualBlock(cost, nullptr, x.data());
@@ -187,6 +214,106 @@ std::string run_ceres(StageRun& run, const Objective& objective, const StageOpti
   if (run.halt() != Halt::none) return halt_words(run.halt());
   return summary.message.empty() ? ceres::TerminationTypeToString(summary.termination_type)
                                  : summary.message;
+}
+
+/// The gradient stages' problem (docs/GRADIENTS.md). The mean cost (every part counted) is
+/// minimised over u directly; the mean of the k largest of m parts (the worst, a CVaR) in the
+/// epigraph form of Rockafellar and Uryasev over x = (u, t, z_1..z_m):
+///   min t + (1/k) sum z_i   s.t.   c_i(u) - t - z_i <= 0,  z_i >= 0,
+/// whose minimum over (t, z) at fixed u is that mean (t the k-th largest part). Each new u costs
+/// one evaluation of the parts; the objective and the constraints of one point share it.
+struct GradientProblem {
+  GradientProblem(StageRun& r, const Objective& o) : run(r), objective(o) {}
+  StageRun& run;
+  const Objective& objective;
+  int n = 0, m = 0, k = 0;
+  bool epigraph = false;
+  std::vector<double> u_seen;  // the last u evaluated, and its parts
+  Eigen::VectorXd c;
+  Eigen::MatrixXd G;
+  double cost = 0;
+
+  bool evaluate(const double* x) {
+    if (!u_seen.empty() && std::equal(x, x + n, u_seen.begin())) return true;
+    if (!run.parts_at(x, c, G)) return false;
+    u_seen.assign(x, x + n);
+    return true;
+  }
+};
+
+double gradient_objective(unsigned, const double* x, double* grad, void* data) {
+  auto& p = *static_cast<GradientProblem*>(data);
+  if (p.epigraph) {  // t + (1/k) sum z
+    if (grad) {
+      std::fill(grad, grad + p.n, 0.0);
+      grad[p.n] = 1;
+      std::fill(grad + p.n + 1, grad + p.n + 1 + p.m, 1.0 / p.k);
+    }
+    double f = x[p.n];
+    for (int i = 0; i < p.m; ++i) f += x[p.n + 1 + i] / p.k;
+    return f;
+  }
+  if (!p.evaluate(x)) throw nlopt::forced_stop();
+  if (grad) Eigen::Map<Eigen::VectorXd>(grad, p.n) = p.G.colwise().sum().transpose() / p.m;
+  return p.c.sum() / p.m;
+}
+
+void gradient_constraints(unsigned, double* result, unsigned, const double* x, double* grad, void* data) {
+  auto& p = *static_cast<GradientProblem*>(data);
+  if (!p.evaluate(x)) throw nlopt::forced_stop();
+  const int dim = p.n + 1 + p.m;
+  for (int i = 0; i < p.m; ++i) {
+    result[i] = p.c[i] - x[p.n] - x[p.n + 1 + i];
+    if (!grad) continue;
+    double* row = grad + static_cast<std::ptrdiff_t>(i) * dim;
+    std::fill(row, row + dim, 0.0);
+    for (int j = 0; j < p.n; ++j) row[j] = p.G(i, j);
+    row[p.n] = -1;
+    row[p.n + 1 + i] = -1;
+  }
+}
+
+std::string run_gradient(StageRun& run, const Objective& objective, const StageOptions& options,
+                         const Eigen::VectorXd& start) {
+  GradientProblem p{run, objective};
+  p.n = objective.dim;
+  p.m = objective.parts_count;
+  p.k = objective.parts_counted;
+  p.epigraph = p.k < p.m;
+  if (!p.evaluate(start.data())) return halt_words(run.halt());
+  const int dim = p.epigraph ? p.n + 1 + p.m : p.n;
+  std::vector<double> x(start.data(), start.data() + p.n), lower(static_cast<std::size_t>(dim), 0.0),
+      upper(static_cast<std::size_t>(dim), 1.0);
+  if (p.epigraph) {  // t at the k-th largest part, z the excess over it; bounds far above the start's parts
+    std::vector<double> sorted(p.c.data(), p.c.data() + p.m);
+    std::sort(sorted.begin(), sorted.end(), std::greater<>());
+    const double t = sorted[static_cast<std::size_t>(p.k - 1)];
+    x.push_back(t);
+    for (int i = 0; i < p.m; ++i) x.push_back(std::max(0.0, p.c[i] - t));
+    std::fill(upper.begin() + p.n, upper.end(), 10 * (sorted.front() + 1));
+  }
+  nlopt::opt opt(options.algorithm == Algorithm::ld_mma ? nlopt::LD_MMA : nlopt::LD_SLSQP, static_cast<unsigned>(dim));
+  opt.set_lower_bounds(lower);
+  opt.set_upper_bounds(upper);
+  opt.set_min_objective(gradient_objective, &p);
+  if (p.epigraph) opt.add_inequality_mconstraint(gradient_constraints, &p, std::vector<double>(static_cast<std::size_t>(p.m), 1e-9));
+  opt.set_xtol_rel(options.xtol_rel);
+  opt.set_ftol_rel(options.ftol_rel);
+  if (options.max_seconds > 0) opt.set_maxtime(options.max_seconds);
+  double f = 0;
+  std::string termination;
+  try {
+    termination = nlopt_result_words(opt.optimize(x, f));
+  } catch (const nlopt::roundoff_limited&) {
+    termination = "roundoff limited";
+  } catch (const nlopt::forced_stop&) {
+    termination = run.halt() == Halt::none ? "forced stop" : halt_words(run.halt());
+  } catch (...) {
+    run.rethrow_error();
+    throw;
+  }
+  run.rethrow_error();
+  return termination;
 }
 
 /// Uniform random points of the box from the stage's seed (portable draws, types.hpp).
@@ -299,6 +426,11 @@ void read_value(const nlohmann::json& v, const Where& at, Algorithm& out) {
   out = algorithm_from_string(v.get<std::string>(), at);
 }
 
+bool uses_exact_derivatives(const StageOptions& options) {
+  return (options.algorithm == Algorithm::ceres && options.jacobian == JacobianKind::exact) ||
+         options.algorithm == Algorithm::ld_mma || options.algorithm == Algorithm::ld_slsqp;
+}
+
 void StageOptions::validate(const Where& at) const {
   // MLSL's local optimiser is always explicit (NLopt's default crashes); other stages have none
   if (algorithm == Algorithm::gn_mlsl_lds && !local) (at / "local").fail("is required", "nothing");
@@ -336,6 +468,11 @@ StageResult run_stage(const Objective& objective, const StageOptions& options,
   const bool least_squares = options.algorithm == Algorithm::ceres;
   if (least_squares && (!objective.residuals || objective.residual_count <= 0))
     throw std::invalid_argument("run_stage: a ceres stage needs a least-squares objective");
+  if (least_squares && options.jacobian == JacobianKind::exact && !objective.residual_jacobian)
+    throw std::invalid_argument("run_stage: an exact ceres stage needs the residuals' Jacobian");
+  const bool gradient = options.algorithm == Algorithm::ld_mma || options.algorithm == Algorithm::ld_slsqp;
+  if (gradient && (!objective.parts || objective.parts_counted < 1 || objective.parts_counted > objective.parts_count))
+    throw std::invalid_argument("run_stage: a gradient stage needs the cost's parts and their gradients");
 
   // A start a rounding error outside the box (e.g. converted from a resumed file) is clamped.
   const Eigen::VectorXd u0 = start.cwiseMax(0.0).cwiseMin(1.0);
@@ -361,6 +498,8 @@ StageResult run_stage(const Objective& objective, const StageOptions& options,
     result.termination = run_random(run, objective, options);
   else if (options.algorithm == Algorithm::polish)
     result.termination = run_polish(run, objective, options, u0, result.local_minimum);
+  else if (gradient)
+    result.termination = run_gradient(run, objective, options, u0);
   else
     result.termination = run_nlopt(run, objective, options, u0);
   run.rethrow_error();

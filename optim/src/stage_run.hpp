@@ -40,15 +40,7 @@ class StageRun {
     if (!load(x)) return false;
     if (take_start(cost)) return true;
     if (!may_continue()) return false;
-    try {
-      cost = objective_.cost(u_);
-      record(cost);
-    } catch (...) {
-      error_ = std::current_exception();
-      halt_ = Halt::error;
-      return false;
-    }
-    return true;
+    return guarded([&] { record(cost = objective_.cost(u_)); });
   }
 
   /// residuals at x (clamped to the box) into r[0..residual_count), for Ceres. Once the stage must
@@ -76,6 +68,44 @@ class StageRun {
       return start_r_.size() == m ? give(start_r_) : false;
     }
     return give(r_);
+  }
+
+  /// The residuals and their exact Jacobian (residual_count x dim) at x (clamped to the box), for
+  /// Ceres; one evaluation. Once the stage must end, the start's residuals and a zero Jacobian.
+  bool residual_jacobian_at(const double* x, double* r, double* J_row_major) {
+    const int m = objective_.residual_count, n = objective_.dim;
+    const auto give_start = [&] {
+      if (start_r_.size() != m) return false;
+      std::copy(start_r_.data(), start_r_.data() + m, r);
+      std::fill(J_row_major, J_row_major + static_cast<std::ptrdiff_t>(m) * n, 0.0);
+      return true;
+    };
+    if (!load(x) || !may_continue()) return give_start();
+    try {
+      objective_.residual_jacobian(u_, r_, J_);
+      if (r_.size() != m || J_.rows() != m || J_.cols() != n)
+        throw std::logic_error("objective.residual_jacobian returned the wrong sizes");
+      record(r_.squaredNorm());
+    } catch (...) {
+      error_ = std::current_exception();
+      halt_ = Halt::error;
+      return give_start();
+    }
+    std::copy(r_.data(), r_.data() + m, r);
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(J_row_major, m, n) = J_;
+    return true;
+  }
+
+  /// The cost's parts and their gradients at x (clamped to the box), for the gradient stages; one
+  /// evaluation, recorded with the aggregated cost. False if the stage must end.
+  bool parts_at(const double* x, Eigen::VectorXd& c, Eigen::MatrixXd& G) {
+    if (!load(x) || !may_continue()) return false;
+    return guarded([&] {
+      const double cost = objective_.parts(u_, c, G);
+      if (c.size() != objective_.parts_count || G.rows() != objective_.parts_count || G.cols() != objective_.dim)
+        throw std::logic_error("objective.parts returned the wrong sizes");
+      record(cost);
+    });
   }
 
   /// Evaluates the start (through residuals for Ceres, so its first call can reuse them).
@@ -113,6 +143,19 @@ class StageRun {
     if (!start_unused_ || u_ != start_u_) return false;
     start_unused_ = false;
     cost = cost_of_start_;
+    return true;
+  }
+
+  /// Runs f; an exception is kept (rethrow_error) and ends the stage: false then.
+  template <class F>
+  bool guarded(F&& f) {
+    try {
+      f();
+    } catch (...) {
+      error_ = std::current_exception();
+      halt_ = Halt::error;
+      return false;
+    }
     return true;
   }
 
@@ -154,6 +197,7 @@ class StageRun {
   SearchMonitor& monitor_;
   Clock::time_point t0_;
   Eigen::VectorXd u_, r_;
+  Eigen::MatrixXd J_;
   long count_ = 0;
   Halt halt_ = Halt::none;
   std::exception_ptr error_;

@@ -79,6 +79,14 @@ JobConfig resolve_job(const JobSpec& s, const Where& at) {
           .fail("ceres minimises a sum of squares (the mean cost); use an NLopt stage with \"aggregation\": \"" +
                     std::string(to_string(j.cost.aggregation)) + "\"",
                 "\"ceres\"");
+    if (uses_exact_derivatives(s.pipeline[i])) {
+      if (j.space.size() > kMaxTangentDirections)
+        (at / "space")
+            .fail("tunes " + std::to_string(j.space.size()) + " parameters; exact derivatives follow at most " +
+                      std::to_string(kMaxTangentDirections),
+                  std::to_string(j.space.size()));
+      check_tangent(j.cost, catalogue(at), at / "cost");
+    }
   }
   j.pipeline = s.pipeline;
   if (s.seeds) {
@@ -258,6 +266,25 @@ JobOutcome run_job(const JobConfig& job, JobHooks& hooks) {
   obj.residuals = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r) { set.residuals(evaluate_at(u), r); };
   obj.candidates = [&](const Eigen::VectorXd& u) {
     return snapped_exponent_candidates(space, u, job.snap_max_odd);
+  };
+  // exact derivatives by forward sensitivities (docs/GRADIENTS.md), in unit coordinates
+  const auto tangent_at = [&](const Eigen::VectorXd& u, CostTangent& t) {
+    return set.tangent(space.apply(space.space().from_unit(u)), space.unit_tangent(u), t);
+  };
+  obj.residual_jacobian = [&](const Eigen::VectorXd& u, Eigen::VectorXd& r, Eigen::MatrixXd& J) {
+    CostTangent t;
+    set.residuals(tangent_at(u, t), r);
+    J = t.residuals;
+  };
+  obj.parts_count = static_cast<int>(set.size());
+  obj.parts_counted = static_cast<int>(set.counted_scenarios());
+  obj.parts = [&](const Eigen::VectorXd& u, Eigen::VectorXd& c, Eigen::MatrixXd& G) {
+    CostTangent t;
+    const CostBreakdown b = tangent_at(u, t);
+    c.resize(obj.parts_count);
+    for (int i = 0; i < obj.parts_count; ++i) c[i] = b.scenarios[static_cast<std::size_t>(i)].total;
+    G = t.scenario_totals;
+    return b.total;
   };
 
   JobOutcome out;

@@ -30,6 +30,7 @@ class ChainArmModel {
   /// tau_f = viscous .* dq + coulomb .* tanh(dq / v0), v0 = JointFriction's default (0.01 rad/s),
   /// as a UR set's JointFriction::torque; the joint feels -tau_f.
   VecN friction_torque(const VecN& dq) const;
+  VecN friction_slope(const VecN& dq) const;  ///< d tau_f / d dq per joint (JointFriction::slope)
 
  private:
   UrdfRobot robot_;
@@ -63,6 +64,8 @@ inline bool has_friction(const RobotModel& m) { return m.params().friction.any()
 inline bool has_friction(const ChainArmModel& m) { return m.has_friction(); }
 inline Vec6 friction_torque(const RobotModel& m, const Vec6& dq) { return m.params().friction.torque(dq); }
 inline VecN friction_torque(const ChainArmModel& m, const VecN& dq) { return m.friction_torque(dq); }
+inline Vec6 friction_slope(const RobotModel& m, const Vec6& dq) { return m.params().friction.slope(dq); }
+inline VecN friction_slope(const ChainArmModel& m, const VecN& dq) { return m.friction_slope(dq); }
 
 /// The chain kernels on a ChainArmModel, spelled as the UR kernels are.
 inline void mass_matrix_and_nonlinear_effects(const ChainArmModel& m, ChainWorkspace& ws, const VecN& q,

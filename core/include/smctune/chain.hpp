@@ -26,10 +26,6 @@ namespace smctune {
 
 /// Geometric Jacobian of a Chain's tool, 6 x n: rows linear (0-2) then angular (3-5), base frame.
 using JacobianN = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxJoints>;
-/// The most directions a tangent kernel takes in one call.
-inline constexpr int kMaxTangentDirections = 64;
-/// Directions of a tangent: n rows (joints) by P columns (directions), P <= kMaxTangentDirections.
-using TangentN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxJoints, kMaxTangentDirections>;
 
 /// How a joint moves its link.
 enum class JointType {

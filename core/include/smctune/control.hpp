@@ -6,6 +6,7 @@
 // command v, then tau = M(q) v + C(q,dq) dq + G(q) with the controller's own model, saturated at its
 // torque limits (eq. 32). Errors are e = q_d - q, de = dq_d - dq.
 #include <memory>
+#include <vector>
 
 #include "smctune/arm.hpp"
 #include "smctune/law.hpp"
@@ -44,6 +45,11 @@ struct BasicControlOutput {
 using ControlInput = BasicControlInput<UrArm>;
 using ControlOutput = BasicControlOutput<UrArm>;
 
+/// The tangent of a law's gains (docs/GRADIENTS.md): entry g (the law's gains in descriptor order) is
+/// n x P, the derivative of gain g's value on each joint with respect to P tuned parameters (a
+/// one-number gain: the same row on every joint).
+using GainsTangent = std::vector<TangentN>;
+
 /// A control law bound to the controller's own model of the arm (which may differ from the plant).
 /// One virtual call per control period; the joint loops inside are plain code, of a fixed size on
 /// a UR set.
@@ -55,6 +61,13 @@ class BasicController {
   virtual void reset() {}
   /// Computes the torque for one sample; `dt` is the control period (used by integral terms).
   virtual void compute(const BasicControlInput<Arm>& in, double dt, BasicControlOutput<Arm>& out) = 0;
+  /// The tangent of the next compute() at the same input, called just before it: the acceleration
+  /// command v the law will take (the torque is M(q) v + C dq + G at the measured state) and its
+  /// derivative dv (n x P) from the measured state's tangent dQ, dV (n x P) and the gains' `dg`;
+  /// it advances the tangent of the law's internal state (integrals) as compute() will advance the
+  /// state. A sign(s) has zero derivative (docs/GRADIENTS.md). reset() clears the tangent's state.
+  virtual void tangent(const BasicControlInput<Arm>& in, double dt, const GainsTangent& dg, const TangentN& dQ,
+                       const TangentN& dV, typename Arm::Vec& v, TangentN& dv) = 0;
 };
 
 /// Pieces of the laws, exposed for tests: sig(x)^r = |x|^r sign(x), and SMC-IERL's saturation

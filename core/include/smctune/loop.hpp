@@ -114,6 +114,8 @@ class BasicSensor {
   /// The reading of the true state (q, dq) at the next sample. The difference estimator has no
   /// previous sample at the first one: it then reads the true velocity (the run's initial state).
   void read(const Vec& q, const Vec& dq, Vec& q_m, Vec& dq_m);
+  /// The difference estimator's low-pass coefficient a (1: none); the reading's tangent needs it.
+  double smoothing() const { return a_; }
 
  private:
   const LoopProfile& loop_;
@@ -148,6 +150,8 @@ class BasicTransport {
   /// Torque held on [t_k, t_k + split) (older) and on [t_k + split, t_{k+1}) (newer), after push(k).
   const Vec& older() const { return at(whole_ + 1); }
   const Vec& newer() const { return at(whole_); }
+  const Vec& latest() const { return at(0); }  ///< the last command pushed (rate-limited), or the hold
+  int whole_periods() const { return whole_; }  ///< the latency in whole periods
 
  private:
   const Vec& at(int age) const;  ///< the command pushed `age` samples ago (the hold before any)

@@ -88,6 +88,8 @@ struct JointFriction {
   void validate(const Where& at) const;
   /// The friction torque tau_f = viscous .* dq + coulomb .* tanh(dq / v0); the joint feels -tau_f.
   Vec6 torque(const Vec6& dq) const;
+  /// d tau_f / d dq per joint: viscous + coulomb (1 - tanh^2(dq / v0)) / v0 (gradients).
+  Vec6 slope(const Vec6& dq) const;
 };
 inline constexpr double kMaxViscous = 1e4;  ///< viscous friction coefficient [N m s/rad]
 

@@ -102,6 +102,22 @@ class BasicPlantIntegrator final : public BasicPlant<Arm> {
   /// `actuator_lag`: T_a [s] of a first-order actuator (the state grows by the joints' torques;
   /// advance_actuated then, not advance), or 0 for none.
   BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options, double actuator_lag = 0);
+  /// A plant that also integrates its state's tangent along `directions` parameters (docs/GRADIENTS.md):
+  /// the forward sensitivities S = d(q, dq, tau_a)/d theta, advanced by the same RK4 steps as the
+  /// state, whose vector they extend (the state's bits are those of the plant without them).
+  /// `tangent_model`: the chain kernels of the same arm (chain_from_dh for a UR set), which must
+  /// outlive the plant. rk4 only (std::invalid_argument otherwise).
+  BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options, double actuator_lag,
+                       const ChainModel& tangent_model, int directions);
+  /// The state's tangent (n x directions each; tau_a with an actuator lag), read and written by
+  /// every advance: zero at the start of a run.
+  struct StateTangent {
+    TangentN q, dq, tau_a;
+  };
+  StateTangent& state_tangent();
+  /// The tangent of the torque the next advance holds (advance's `tau`, or advance_actuated's
+  /// `command`); the disturbance has none. Must outlive that advance.
+  void hold_tangent(const TangentN& torque);
   ~BasicPlantIntegrator() override;
   BasicPlantIntegrator(const BasicPlantIntegrator&) = delete;
   BasicPlantIntegrator& operator=(const BasicPlantIntegrator&) = delete;
@@ -127,6 +143,8 @@ class BasicPlantIntegrator final : public BasicPlant<Arm> {
   struct Impl;
 
  private:
+  BasicPlantIntegrator(const typename Arm::Model& plant, const IntegratorOptions& options, double actuator_lag,
+                       const ChainModel* tangent_model, int directions);
   bool advance(double t0, double t1, const Vec& tau, Vec& q, Vec& dq, const Mat* M, const Vec* nle, Vec* tau_a);
   std::unique_ptr<Impl> impl_;
   std::string error_;

@@ -71,6 +71,23 @@ SimResult simulate(const PreparedExperiment& experiment, ChainController& contro
 /// (Gains::check_joints; std::invalid_argument otherwise).
 SimResult simulate(const PreparedExperiment& experiment, const Gains& gains, Trace& trace);
 
+/// The derivatives of a run's cost metrics along P parameters (docs/GRADIENTS.md), each of P entries:
+/// Metrics::tool_rms, effort_total, chattering.torque_variation_total and the applied torque's (the
+/// command's on an ideal loop). The saturation time and a failed run's end have none (zero).
+struct MetricsTangent {
+  Eigen::VectorXd tool_rms, effort_total, torque_variation_total, applied_torque_variation_total;
+};
+
+/// simulate() with forward sensitivities (docs/GRADIENTS.md): the same run, the same bits (result
+/// and trace), and the derivatives of its metrics along the gains' tangent `dg` (control.hpp: one
+/// joints x P matrix per gain of the law, 1 <= P <= kMaxTangentDirections). Our plant engine with
+/// the rk4 method only: an InputError naming the experiment's field otherwise.
+SimResult simulate_tangent(const PreparedExperiment& experiment, const Gains& gains, const GainsTangent& dg,
+                           Trace& trace, MetricsTangent& out);
+/// The experiment supports simulate_tangent: InputError "<at>: plant.engine: ..." or
+/// "<at>: simulation.integrator.method: ..." otherwise.
+void check_tangent(const Experiment& experiment, const Where& at);
+
 /// The disturbance generator, exposed for tests: the k-th call returns the torque of period k.
 class Disturbance {
  public:

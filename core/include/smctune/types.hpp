@@ -27,6 +27,10 @@ inline constexpr int kMaxJoints = 12;  ///< the most joints an arm (a Chain) may
 using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxJoints, 1>;
 /// Joint-space matrices (the mass matrix): n x n, capacity kMaxJoints x kMaxJoints.
 using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxJoints, kMaxJoints>;
+/// The most parameters a tangent (forward sensitivity, docs/GRADIENTS.md) follows at once.
+inline constexpr int kMaxTangentDirections = 64;
+/// A tangent of joint values: n rows (joints) by P columns (the parameters' directions), no heap.
+using TangentN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxJoints, kMaxTangentDirections>;
 
 /// A per-joint field of a config struct's field list (fields.hpp): one number (the same for every
 /// joint) or an array, of 6 for a Vec6 (a UR parameter set's), of 1 to kMaxJoints for a VecN (an

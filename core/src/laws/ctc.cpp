@@ -15,7 +15,10 @@ class Ctc final : public law_detail::ModelBasedController<Arm> {
  public:
   Ctc(const typename Arm::Model& model, const Gains& g)
       : Base(model), kp_(gain(g, "Kp")), kd_(gain(g, "Kd")), ki_(gain(g, "Ki")) {}
-  void reset() override { integral_.setZero(); }
+  void reset() override {
+    integral_.setZero();
+    d_integral_.resize(joints(), 0);
+  }
   void compute(const typename Base::Input& in, double dt, typename Base::Output& out) override {
     const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
     // eq. (33); the integral of e is the rectangle sum of the samples before this one
@@ -24,10 +27,25 @@ class Ctc final : public law_detail::ModelBasedController<Arm> {
     out.s.setZero();
     finish(in, v, out);
   }
+  void tangent(const typename Base::Input& in, double dt, const GainsTangent& dg, const TangentN& dQ, const TangentN& dV,
+               Vec& v, TangentN& dv) override {
+    const int p = static_cast<int>(dQ.cols());
+    if (d_integral_.cols() != p) d_integral_.setZero(joints(), p);
+    law_detail::joint_blocks(joints(), p, dv, [&](int i, auto jet, auto store) {
+      const Jet e = jet(in.q_d[i] - in.q[i], dQ, -1), de = jet(in.dq_d[i] - in.dq[i], dV, -1);
+      const Jet integral = jet(integral_[i], d_integral_);
+      const Jet vi = in.qdd_d[i] + jet(kp_[i], dg[0]) * e + jet(kd_[i], dg[1]) * de + jet(ki_[i], dg[2]) * integral;
+      v[i] = vi.a;
+      store(vi, dv);
+      store(integral + e * dt, d_integral_);
+    });
+  }
 
  private:
-  Vec kp_, kd_, ki_;
+  using Jet = law_detail::Jet;
+  Vec kp_, kd_, ki_;  // the descriptor's gains 0, 1, 2
   Vec integral_ = Base::zeros();
+  TangentN d_integral_;  // the integral's tangent
 };
 
 }  // namespace

@@ -5,9 +5,48 @@
 
 #include "smctune/control.hpp"
 
+#include "../jet.hpp"
+
 namespace smctune::law_detail {
 
+using detail::Jet;
+
 inline double sign(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
+/// sign of a Jet's value: a constant, zero derivative (docs/GRADIENTS.md)
+inline double sign(const Jet& x) { return sign(x.a); }
+
+/// sig(x)^r = sign(x) |x|^r (signed_power); on Jets r may be a Jet too. At x = 0 the value is 0 and
+/// the derivative is taken as 0 (|x|^r has none there for r < 1).
+inline double spow(double x, double r) { return sign(x) * std::pow(std::abs(x), r); }
+template <class R>
+inline Jet spow(const Jet& x, const R& r) {
+  using std::pow;
+  return x.a == 0 ? Jet(0.0) : sign(x) * pow(abs(x), r);
+}
+/// sqrt(|x|): at x = 0 the derivative is taken as 0 (it is infinite there).
+inline double sqrt_abs(double x) { return std::sqrt(std::abs(x)); }
+inline Jet sqrt_abs(const Jet& x) { return x.a == 0 ? Jet(0.0) : sqrt(abs(x)); }
+
+/// SMC-IERL's saturation (eq. 23): sign(s) for |s| h >= 1, h s inside the boundary layer.
+template <class T>
+inline T sat(const T& s, const T& h) {
+  using std::abs;
+  return abs(s) * h >= 1.0 ? T(sign(s)) : h * s;
+}
+
+/// A law's tangent, joint by joint and block by block of its P directions (docs/GRADIENTS.md):
+/// body(i, col, width, jet) where jet(x, t, sign = 1) makes x a Jet with the derivatives of row i
+/// of `t` in the block; `store(j, t)` writes a Jet's back. dv is sized n x P first.
+template <class Body>
+inline void joint_blocks(int joints, int directions, TangentN& dv, Body&& body) {
+  dv.resize(joints, directions);
+  for (int i = 0; i < joints; ++i)
+    detail::for_each_block(directions, [&](int col, int width) {
+      const auto jet = [&](double x, const TangentN& t, double sign = 1) { return detail::jet(x, t, i, col, width, sign); };
+      const auto store = [&](const Jet& j, TangentN& t) { detail::store(j, t, i, col, width); };
+      body(i, jet, store);
+    });
+}
 
 /// The shared tail of every law: tau = M v + (C dq + G) - tau_d_known (+ the model's joint
 /// friction, if it has any), then eq. (32).

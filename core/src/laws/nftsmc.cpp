@@ -25,22 +25,40 @@ class Nftsmc final : public law_detail::ModelBasedController<Arm> {
       : Base(model), alpha_(gain(g, "alpha")), beta_(gain(g, "beta")), k1_(gain(g, "K1")),
         k2_(gain(g, "K2")), l1_(g.scalar("lambda1")), l2_(g.scalar("lambda2")) {}
   void compute(const typename Base::Input& in, double, typename Base::Output& out) override {
-    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
     Vec v(joints());
-    for (int i = 0; i < joints(); ++i) {
-      const double ae = std::abs(e[i]), ad = std::abs(de[i]);
-      const double s = e[i] + alpha_[i] * signed_power(e[i], l1_) + beta_[i] * signed_power(de[i], l2_);
-      out.s[i] = s;
-      const double equivalent = (ad > 0 ? law_detail::sign(de[i]) * std::pow(ad, 2 - l2_) : 0.0) *
-                                (1 + alpha_[i] * l1_ * std::pow(ae, l1_ - 1)) / (beta_[i] * l2_);
-      v[i] = in.qdd_d[i] + equivalent + k1_[i] * s + k2_[i] * law_detail::sign(s);
-    }
+    for (int i = 0; i < joints(); ++i)
+      v[i] = command(in.q_d[i] - in.q[i], in.dq_d[i] - in.dq[i], in.qdd_d[i], alpha_[i], beta_[i], k1_[i], k2_[i], l1_,
+                     l2_, out.s[i]);
     finish(in, v, out);
+  }
+  void tangent(const typename Base::Input& in, double, const GainsTangent& dg, const TangentN& dQ, const TangentN& dV,
+               Vec& v, TangentN& dv) override {
+    law_detail::joint_blocks(joints(), static_cast<int>(dQ.cols()), dv, [&](int i, auto jet, auto store) {
+      Jet s;
+      const Jet vi = command(jet(in.q_d[i] - in.q[i], dQ, -1), jet(in.dq_d[i] - in.dq[i], dV, -1), in.qdd_d[i],
+                             jet(alpha_[i], dg[0]), jet(beta_[i], dg[2]), jet(k1_[i], dg[4]), jet(k2_[i], dg[5]),
+                             jet(l1_, dg[1]), jet(l2_, dg[3]), s);
+      v[i] = vi.a;
+      store(vi, dv);
+    });
   }
 
  private:
-  Vec alpha_, beta_, k1_, k2_;
-  double l1_, l2_;
+  using Jet = law_detail::Jet;
+  /// v of one joint and its s, on doubles or Jets (|x|^r at x = 0: value 0, derivative taken as 0).
+  template <class T>
+  static T command(const T& e, const T& de, double qdd_d, const T& alpha, const T& beta, const T& k1, const T& k2,
+                   const T& l1, const T& l2, T& s_out) {
+    using std::abs, std::pow;
+    const T ae = abs(e), ad = abs(de);
+    const T s = e + alpha * law_detail::spow(e, l1) + beta * law_detail::spow(de, l2);
+    s_out = s;
+    const T equivalent = (ad > 0 ? law_detail::sign(de) * pow(ad, 2.0 - l2) : T(0.0)) *
+                         (1.0 + alpha * l1 * (ae > 0 ? pow(ae, l1 - 1.0) : T(0.0))) / (beta * l2);
+    return qdd_d + equivalent + k1 * s + k2 * law_detail::sign(s);
+  }
+  Vec alpha_, beta_, k1_, k2_;  // the descriptor's gains 0, 2, 4, 5
+  double l1_, l2_;              // 1, 3
 };
 
 void check(const Gains& g, const Where& at) {

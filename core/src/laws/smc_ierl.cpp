@@ -23,30 +23,51 @@ class SmcIerl final : public law_detail::ModelBasedController<Arm> {
  public:
   SmcIerl(const typename Arm::Model& model, const Gains& g)
       : Base(model), mu1_(gain(g, "mu1")), mu2_(gain(g, "mu2")), k1_(gain(g, "K1")), k2_(gain(g, "K2")),
-        r1_(g.scalar("m_over_p")), r2_(g.scalar("k_over_l")), eps_(g.scalar("eps")), h_(boundary_h(g)),
-        log_eps_(std::log(eps_)) {}
+        r1_(g.scalar("m_over_p")), r2_(g.scalar("k_over_l")), eps_(g.scalar("eps")), delta_(g.scalar("Delta")),
+        ab_(g.scalar("alpha_over_beta")), h_(boundary_h(g)), log_eps_(std::log(eps_)) {}
   void compute(const typename Base::Input& in, double, typename Base::Output& out) override {
-    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
     Vec v(joints());
-    for (int i = 0; i < joints(); ++i) {
-      const double a = std::abs(e[i]), sg = law_detail::sign(e[i]);
-      // |e|^r as exp(r ln|e|): one logarithm serves both terms (pow is three times dearer)
-      const double la = std::log(a), le = a > eps_ ? la : log_eps_;
-      const double p1 = a > 0 ? std::exp((r1_ - 1) * la) : 0.0;  // |e|^(r1-1), r1 > 1
-      const double p2 = std::exp((r2_ - 1) * le);                 // max(|e|, eps)^(r2-1)
-      const double q2 = a > 0 ? std::exp(r2_ * la) : 0.0;        // |e|^r2
-      const double s = de[i] + mu1_[i] * sg * p1 * a + mu2_[i] * sg * q2;  // (4)
-      out.s[i] = s;
-      // (28): qdd_d + d/dt of the surface's e-terms + reaching law (22)
-      v[i] = in.qdd_d[i] + (mu1_[i] * r1_ * p1 + mu2_[i] * r2_ * p2) * de[i] + k1_[i] * s +
-             k2_[i] * reaching_sat(s, h_);
-    }
+    for (int i = 0; i < joints(); ++i)
+      v[i] = command(in.q_d[i] - in.q[i], in.dq_d[i] - in.dq[i], in.qdd_d[i], mu1_[i], mu2_[i], k1_[i], k2_[i], r1_,
+                     r2_, eps_, log_eps_, h_, out.s[i]);
     finish(in, v, out);
+  }
+  void tangent(const typename Base::Input& in, double, const GainsTangent& dg, const TangentN& dQ, const TangentN& dV,
+               Vec& v, TangentN& dv) override {
+    law_detail::joint_blocks(joints(), static_cast<int>(dQ.cols()), dv, [&](int i, auto jet, auto store) {
+      const Jet eps = jet(eps_, dg[kEps]), delta = jet(delta_, dg[kDelta]), ab = jet(ab_, dg[kAlphaOverBeta]);
+      Jet s;
+      const Jet vi = command(jet(in.q_d[i] - in.q[i], dQ, -1), jet(in.dq_d[i] - in.dq[i], dV, -1), in.qdd_d[i],
+                             jet(mu1_[i], dg[kMu1]), jet(mu2_[i], dg[kMu2]), jet(k1_[i], dg[kK1]), jet(k2_[i], dg[kK2]),
+                             jet(r1_, dg[kMOverP]), jet(r2_, dg[kKOverL]), eps, log(eps), 1.0 / pow(delta, ab), s);
+      v[i] = vi.a;
+      store(vi, dv);
+    });
   }
 
  private:
+  using Jet = law_detail::Jet;
+  // the gains' places in the descriptor (smc_ierl_law below)
+  enum : int { kMu1, kMu2, kMOverP, kKOverL, kK1, kK2, kDelta, kAlphaOverBeta, kEps };
+  /// v of one joint (eq. 28) and its s (eq. 4), on doubles or Jets; log_eps = log(eps), h = 1/Delta^(alpha/beta).
+  template <class T>
+  static T command(const T& e, const T& de, double qdd_d, const T& mu1, const T& mu2, const T& k1, const T& k2,
+                   const T& r1, const T& r2, const T& eps, const T& log_eps, const T& h, T& s_out) {
+    using std::abs, std::exp, std::log;
+    const T a = abs(e);
+    const double sg = law_detail::sign(e);
+    // |e|^r as exp(r ln|e|): one logarithm serves both terms (pow is three times dearer)
+    const T la = log(a), le = a > eps ? la : log_eps;
+    const T p1 = a > 0 ? exp((r1 - 1.0) * la) : T(0.0);  // |e|^(r1-1), r1 > 1
+    const T p2 = exp((r2 - 1.0) * le);                    // max(|e|, eps)^(r2-1)
+    const T q2 = a > 0 ? exp(r2 * la) : T(0.0);         // |e|^r2
+    const T s = de + mu1 * sg * p1 * a + mu2 * sg * q2;  // (4)
+    s_out = s;
+    // (28): qdd_d + d/dt of the surface's e-terms + reaching law (22)
+    return qdd_d + (mu1 * r1 * p1 + mu2 * r2 * p2) * de + k1 * s + k2 * law_detail::sat(s, h);
+  }
   Vec mu1_, mu2_, k1_, k2_;
-  double r1_, r2_, eps_, h_, log_eps_;
+  double r1_, r2_, eps_, delta_, ab_, h_, log_eps_;
 };
 
 void check(const Gains& g, const Where& at) {

@@ -25,22 +25,46 @@ class Stsmc final : public law_detail::ModelBasedController<Arm> {
  public:
   Stsmc(const typename Arm::Model& model, const Gains& g)
       : Base(model), lambda_(gain(g, "lambda")), k1_(gain(g, "k1")), k2_(gain(g, "k2")) {}
-  void reset() override { z_.setZero(); }
+  void reset() override {
+    z_.setZero();
+    d_z_.resize(joints(), 0);
+  }
   void compute(const typename Base::Input& in, double dt, typename Base::Output& out) override {
-    const Vec e = in.q_d - in.q, de = in.dq_d - in.dq;
     Vec v(joints());
-    for (int i = 0; i < joints(); ++i) {
-      const double s = de[i] + lambda_[i] * e[i];
-      out.s[i] = s;
-      v[i] = in.qdd_d[i] + lambda_[i] * de[i] + k1_[i] * std::sqrt(std::abs(s)) * law_detail::sign(s) + z_[i];
-      z_[i] += dt * k2_[i] * law_detail::sign(s);
-    }
+    for (int i = 0; i < joints(); ++i)
+      v[i] = command(in.q_d[i] - in.q[i], in.dq_d[i] - in.dq[i], in.qdd_d[i], lambda_[i], k1_[i], k2_[i], dt, z_[i],
+                     out.s[i]);
     finish(in, v, out);
+  }
+  void tangent(const typename Base::Input& in, double dt, const GainsTangent& dg, const TangentN& dQ, const TangentN& dV,
+               Vec& v, TangentN& dv) override {
+    const int p = static_cast<int>(dQ.cols());
+    if (d_z_.cols() != p) d_z_.setZero(joints(), p);
+    law_detail::joint_blocks(joints(), p, dv, [&](int i, auto jet, auto store) {
+      Jet s, z = jet(z_[i], d_z_);
+      const Jet vi = command(jet(in.q_d[i] - in.q[i], dQ, -1), jet(in.dq_d[i] - in.dq[i], dV, -1), in.qdd_d[i],
+                             jet(lambda_[i], dg[0]), jet(k1_[i], dg[1]), jet(k2_[i], dg[2]), dt, z, s);
+      v[i] = vi.a;
+      store(vi, dv);
+      store(z, d_z_);
+    });
   }
 
  private:
-  Vec lambda_, k1_, k2_;
+  using Jet = law_detail::Jet;
+  /// v of one joint and its s, on doubles or Jets; advances the integral z.
+  template <class T>
+  static T command(const T& e, const T& de, double qdd_d, const T& lambda, const T& k1, const T& k2, double dt, T& z,
+                   T& s_out) {
+    const T s = de + lambda * e;
+    s_out = s;
+    const T v = qdd_d + lambda * de + k1 * law_detail::sqrt_abs(s) * law_detail::sign(s) + z;
+    z += dt * k2 * law_detail::sign(s);
+    return v;
+  }
+  Vec lambda_, k1_, k2_;  // the descriptor's gains 0, 1, 2
   Vec z_ = Base::zeros();
+  TangentN d_z_;  // z's tangent
 };
 
 }  // namespace

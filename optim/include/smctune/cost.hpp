@@ -222,6 +222,19 @@ nlohmann::json to_json(const CostBreakdown& cost);
 /// Its "scenarios": per scenario the label, the terms, status, reason, t_end and metrics.
 nlohmann::json scenario_costs_json(const CostBreakdown& cost);
 
+/// The exact derivatives of a cost along P directions (ScenarioSet::tangent).
+struct CostTangent {
+  Eigen::MatrixXd residuals;        ///< residual_count() x P: of ScenarioSet::residuals' entries
+  Eigen::MatrixXd scenario_totals;  ///< scenarios x P: of each scenario's total
+  Eigen::VectorXd total;            ///< P: of the aggregated total (the mean, worst or CVaR)
+};
+/// Exact derivatives need a chattering measure they cover (torque_variation or
+/// applied_torque_variation): an InputError at `at` (the weights) otherwise.
+void check_tangent(const CostWeights& weights, const Where& at);
+/// The same for a cost: its weights, and every tuning scenario runs on our engine with rk4
+/// (simulate_tangent); `at` is the cost. Unresolved scenarios are loaded from `c`.
+void check_tangent(const CostSpec& cost, const Catalogue& c, const Where& at);
+
 /// Prepared scenarios (references built once) and the evaluation of gains on them.
 class ScenarioSet {
  public:
@@ -243,9 +256,19 @@ class ScenarioSet {
   /// term (5 per scenario).
   int residual_count() const { return 5 * static_cast<int>(size()); }
   void residuals(const CostBreakdown& cost, Eigen::VectorXd& r) const;
+  /// The cost of `gains` (as evaluate) and its exact derivatives along the gains' tangent `dg`
+  /// (control.hpp; P directions), by forward sensitivities of every run (docs/GRADIENTS.md); the
+  /// weights' chattering measure must be one check_tangent accepts, and every scenario one
+  /// simulate_tangent runs. Parallel over scenarios, reduced in index order.
+  CostBreakdown tangent(const Gains& gains, const GainsTangent& dg, CostTangent& out) const;
+  /// How many scenarios the aggregation counts: all (mean), 1 (worst), ceil(alpha m) (cvar).
+  std::size_t counted_scenarios() const;
 
  private:
   void aggregate(CostBreakdown& b) const;  ///< b.total and the terms from b.scenarios
+  /// The scenarios the aggregation counts, ascending: all (mean), the worst one, or the worst
+  /// ceil(alpha m) (ties by index).
+  std::vector<std::size_t> counted(const CostBreakdown& b) const;
   struct Prepared;
   std::vector<std::unique_ptr<Prepared>> scenarios_;
   CostWeights weights_;

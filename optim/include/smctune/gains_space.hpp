@@ -10,6 +10,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "smctune/arm.hpp"
+#include "smctune/control.hpp"
 #include "smctune/law.hpp"
 #include "smctune/space.hpp"
 
@@ -38,6 +39,10 @@ class GainsSpace {
   Gains apply(const Eigen::VectorXd& x) const;
   /// Gains -> physical parameter vector (the inverse of apply on the tuned entries).
   Eigen::VectorXd extract(const Gains& gains) const;
+  /// The tangent of apply(from_unit(u)) (control.hpp): per gain of the law, joints x size(), the
+  /// derivative of its value on each joint with respect to each unit coordinate u_i (dx_i/du_i by
+  /// the parameter's scale; a gain shared by the joints moves on all of them).
+  GainsTangent unit_tangent(const Eigen::VectorXd& u) const;
 
  private:
   ParameterSpace space_;

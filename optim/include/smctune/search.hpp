@@ -27,6 +27,15 @@ struct Objective {
   /// Least-squares form for Ceres: residuals r(u) with sum r_i^2 = cost(u). Optional.
   int residual_count = 0;
   std::function<void(const Eigen::VectorXd& u, Eigen::VectorXd& r)> residuals;
+  /// Optional, exact derivatives (docs/GRADIENTS.md): the residuals and their Jacobian J
+  /// (residual_count x dim) at u, for a ceres stage with "jacobian": "exact".
+  std::function<void(const Eigen::VectorXd& u, Eigen::VectorXd& r, Eigen::MatrixXd& J)> residual_jacobian;
+  /// Optional, for the gradient stages (ld_mma, ld_slsqp): the cost at u, returned, and its parts:
+  /// the scenario costs c (parts_count of them) and their gradients G (parts_count x dim). The cost
+  /// is the mean of the parts_counted largest parts (all of them: the mean; one: the worst; the
+  /// worst ceil(alpha m): the CVaR), which a gradient stage minimises in epigraph form.
+  int parts_count = 0, parts_counted = 0;
+  std::function<double(const Eigen::VectorXd& u, Eigen::VectorXd& c, Eigen::MatrixXd& G)> parts;
   /// Optional: discrete neighbours of u worth trying (e.g. the exponents snapped to odd ratios),
   /// points of the box. The polish stage evaluates them once no small step improves.
   std::function<std::vector<Eigen::VectorXd>(const Eigen::VectorXd& u)> candidates;
@@ -40,7 +49,9 @@ enum class Algorithm {
   gn_mlsl_lds,  ///< multi-level single linkage, low-discrepancy starts (global) + `local`
   ln_bobyqa,    ///< local, derivative-free quadratic models
   ln_sbplx,     ///< local, subplex
-  ceres,        ///< Ceres bounded least squares, numeric central differences
+  ceres,        ///< Ceres bounded least squares, central differences or exact Jacobians ("jacobian")
+  ld_mma,       ///< NLopt's method of moving asymptotes on exact gradients (local; epigraph form)
+  ld_slsqp,     ///< NLopt's sequential quadratic programming on exact gradients (local; epigraph form)
   pg_cmaes,     ///< pagmo2 CMA-ES, covariance matrix adaptation evolution strategy (global)
   pg_sade,      ///< pagmo2 self-adaptive differential evolution, jDE variant (global)
   pg_pso,       ///< pagmo2 particle swarm optimisation (global)
@@ -54,7 +65,8 @@ inline constexpr EnumName<Algorithm> kAlgorithms[] = {
     {Algorithm::ln_sbplx, "ln_sbplx"},       {Algorithm::ceres, "ceres"},
     {Algorithm::pg_cmaes, "pg_cmaes"},       {Algorithm::pg_sade, "pg_sade"},
     {Algorithm::pg_pso, "pg_pso"},           {Algorithm::random, "random"},
-    {Algorithm::polish, "polish"},
+    {Algorithm::polish, "polish"},           {Algorithm::ld_mma, "ld_mma"},
+    {Algorithm::ld_slsqp, "ld_slsqp"},
 };
 constexpr const auto& enum_names(Algorithm) { return kAlgorithms; }
 inline const char* to_string(Algorithm a) { return enum_name(a); }
@@ -63,6 +75,16 @@ Algorithm algorithm_from_string(const std::string& name, const Where& at);
 /// A stage's "algorithm" or "local" field (fields.hpp), with algorithm_from_string's message.
 void read_value(const nlohmann::json& v, const Where& at, Algorithm& out);
 std::vector<std::string> algorithm_names();
+
+/// How a ceres stage gets its Jacobian: central differences of the cost, or the exact derivatives
+/// of the closed loop (forward sensitivities, docs/GRADIENTS.md).
+enum class JacobianKind { numeric, exact };
+inline constexpr EnumName<JacobianKind> kJacobianKinds[] = {{JacobianKind::numeric, "numeric"},
+                                                            {JacobianKind::exact, "exact"}};
+constexpr const auto& enum_names(JacobianKind) { return kJacobianKinds; }
+/// The stage runs on exact derivatives: a ceres stage with "jacobian": "exact", or ld_mma, ld_slsqp.
+struct StageOptions;
+bool uses_exact_derivatives(const StageOptions& options);
 
 /// The largest evaluation budget of a stage, in job files and on the command line alike.
 inline constexpr long kMaxEvaluations = 100000000;
@@ -81,6 +103,7 @@ struct StageOptions {
   double ftol_rel = 1e-9;                  ///< local algorithms: stop on a relative cost change
   int ceres_max_iterations = 20;           ///< ceres: trust-region iterations
   double ceres_relative_step = 1e-3;       ///< ceres: central-difference step in u (relative)
+  JacobianKind jacobian = JacobianKind::numeric;  ///< ceres: how the Jacobian is computed
   /// polish: the step in unit coordinates at which it ends, in (0, 0.25]: it starts at 4x this,
   /// halves when no single-parameter step +-step improves, and stops at this step once neither
   /// such a step nor a candidate of the objective improves (docs/TUNING.md).
@@ -99,6 +122,8 @@ struct StageOptions {
     a("ftol_rel", s.ftol_rel);
     a("ceres_max_iterations", s.ceres_max_iterations);
     a("ceres_relative_step", s.ceres_relative_step);
+    if (Archive::kReading || s.jacobian != JacobianKind::numeric)  // records before it stay as they were
+      a("jacobian", only_if(s.algorithm == Algorithm::ceres, s.jacobian, "applies to ceres stages only"));
     a("polish_step", s.polish_step);
   }
   /// Every constraint; InputError naming `at` (the stage's path) and the field.
