@@ -630,3 +630,59 @@ TEST(Search, StageOptionsFromJsonUseDefaultsAndRejectBadInput) {
 
 }  // namespace
 }  // namespace smctune
+
+namespace smctune {
+namespace {
+
+/// Parts c_i(u) = w_i (u - a_i)^2 on [0, 1], their gradients, and the mean of the k largest.
+Objective quadratic_parts(std::vector<double> a, std::vector<double> w, int k) {
+  Objective o;
+  o.dim = 1;
+  o.parts_count = static_cast<int>(a.size());
+  o.parts_counted = k;
+  o.parts = [a, w, k](const Eigen::VectorXd& u, Eigen::VectorXd& c, Eigen::MatrixXd& G) {
+    c.resize(static_cast<Eigen::Index>(a.size()));
+    G.resize(static_cast<Eigen::Index>(a.size()), 1);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      c[static_cast<Eigen::Index>(i)] = w[i] * (u[0] - a[i]) * (u[0] - a[i]);
+      G(static_cast<Eigen::Index>(i), 0) = 2 * w[i] * (u[0] - a[i]);
+    }
+    std::vector<double> sorted(c.data(), c.data() + c.size());
+    std::sort(sorted.begin(), sorted.end(), std::greater<>());
+    double sum = 0;
+    for (int i = 0; i < k; ++i) sum += sorted[static_cast<std::size_t>(i)];
+    return sum / k;
+  };
+  o.cost = [o](const Eigen::VectorXd& u) {
+    Eigen::VectorXd c;
+    Eigen::MatrixXd G;
+    return o.parts(u, c, G);
+  };
+  return o;
+}
+
+}  // namespace
+
+TEST(Search, GradientStagesFindTheMinimaxTheMeanAndTheCvarOfParts) {
+  // c1 = (u - 0.2)^2, c2 = 2 (u - 0.8)^2, c3 = 0.5 (u - 0.9)^2, by hand:
+  //   worst (k = 1): c1 = c2 at u = (0.2 + 0.8 sqrt2) / (1 + sqrt2), where c3 is below them;
+  //   mean (k = 3): u = (0.2 + 1.6 + 0.45) / 3.5 = 0.642857...;
+  //   CVaR of the 2 largest: c1 + c2 (c3 stays the smallest) at u = (0.2 + 1.6) / 3 = 0.6.
+  const double r2 = std::sqrt(2.0);
+  const double minimax = (0.2 + 0.8 * r2) / (1 + r2);
+  for (const Algorithm a : {Algorithm::ld_mma, Algorithm::ld_slsqp})
+    for (const auto& [k, u_star] : {std::pair{1, minimax}, std::pair{3, 2.25 / 3.5}, std::pair{2, 0.6}}) {
+      const Objective o = quadratic_parts({0.2, 0.8, 0.9}, {1, 2, 0.5}, k);
+      StageOptions opt;
+      opt.algorithm = a;
+      opt.max_evaluations = 200;
+      opt.xtol_rel = 1e-10;
+      opt.ftol_rel = 1e-14;
+      SearchMonitor mon;
+      const StageResult r = run_stage(o, opt, Eigen::VectorXd::Constant(1, 0.05), mon);
+      EXPECT_NEAR(r.best_u[0], u_star, 1e-5) << to_string(a) << " k = " << k << ": " << r.termination;
+      EXPECT_NEAR(r.best_cost, o.cost(Eigen::VectorXd::Constant(1, u_star)), 1e-9) << to_string(a) << " k = " << k;
+    }
+}
+
+}  // namespace smctune

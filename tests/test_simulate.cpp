@@ -308,18 +308,21 @@ TEST(HeldTorque, TheAdaptiveMethodRestartsAtEverySample) {
   EXPECT_LT((q - q_ref).cwiseAbs().maxCoeff(), 1e-9);
 }
 
-TEST(FixedLengthVectorOps, GiveTheBitsOfSundialsSerialOnes) {
-  // Every branch of the replaced operations (special coefficients, output aliasing an operand)
-  // against N_V*_Serial on the same data, compared bit for bit.
+namespace {
+
+/// Every branch of the replaced operations (special coefficients, output aliasing an operand)
+/// against N_V*_Serial on the same data, compared bit for bit, for vectors of kLen entries whose
+/// operations `install` replaces.
+void expect_the_bits_of_sundials_serial_ops(const int kLen, void (*install)(N_Vector)) {
   SUNContext ctx = nullptr;
   ASSERT_EQ(SUNContext_Create(nullptr, &ctx), 0);
-  constexpr int kVecs = 6, kLen = 12;
+  constexpr int kVecs = 6;
   N_Vector lib[kVecs], fix[kVecs];
   for (int i = 0; i < kVecs; ++i) {
     lib[i] = N_VNew_Serial(kLen, ctx);
     fix[i] = N_VNew_Serial(kLen, ctx);
   }
-  detail::use_fixed_length_ops(fix[0]);
+  install(fix[0]);
   for (int i = 1; i < kVecs; ++i) {  // clones inherit the operations
     N_VDestroy(fix[i]);
     fix[i] = N_VClone(fix[0]);
@@ -387,10 +390,24 @@ TEST(FixedLengthVectorOps, GiveTheBitsOfSundialsSerialOnes) {
     N_VDestroy(lib[i]);
     N_VDestroy(fix[i]);
   }
+  SUNContext_Free(&ctx);
+}
+
+}  // namespace
+
+TEST(FixedLengthVectorOps, GiveTheBitsOfSundialsSerialOnes) {
+  expect_the_bits_of_sundials_serial_ops(12, detail::use_fixed_length_ops);
+  SUNContext ctx = nullptr;
+  ASSERT_EQ(SUNContext_Create(nullptr, &ctx), 0);
   N_Vector other = N_VNew_Serial(13, ctx);
   EXPECT_THROW(detail::use_fixed_length_ops(other), std::logic_error);
   N_VDestroy(other);
   SUNContext_Free(&ctx);
+}
+
+TEST(FixedLengthVectorOps, OfAnyLengthGiveTheBitsOfSundialsSerialOnes) {
+  // the state of six joints augmented by a tangent of 7 directions: 12 (1 + 7) entries
+  expect_the_bits_of_sundials_serial_ops(96, detail::use_any_length_ops);
 }
 
 TEST(ClosedLoop, Rk4RunMakesFourRightHandSidesPerStepAndOneAtTheStart) {

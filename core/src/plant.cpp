@@ -33,60 +33,66 @@ namespace {
 // Every length of an arm of 1 to kMaxJoints joints: the state (q, dq), 2n, and (q, dq, tau_a) with
 // an actuator lag, 3n.
 
+// N = 0: any length (an augmented vector with the state's tangent), the same operations.
 template <int N, class F>
-inline void each(F&& f) {
+inline void each(int length, F&& f) {
+  const int n = N > 0 ? N : length;
 #pragma GCC ivdep
-  for (int i = 0; i < N; ++i) f(i);
+  for (int i = 0; i < n; ++i) f(i);
 }
 
 template <int N>
-inline void axpy(double a, const double* x, double* y) {  // y += a x (Vaxpy_Serial)
-  if (a == 1) each<N>([&](int i) { y[i] += x[i]; });
-  else if (a == -1) each<N>([&](int i) { y[i] -= x[i]; });
-  else each<N>([&](int i) { y[i] += a * x[i]; });
+inline void axpy(int n, double a, const double* x, double* y) {  // y += a x (Vaxpy_Serial)
+  if (a == 1) each<N>(n, [&](int i) { y[i] += x[i]; });
+  else if (a == -1) each<N>(n, [&](int i) { y[i] -= x[i]; });
+  else each<N>(n, [&](int i) { y[i] += a * x[i]; });
 }
 
 template <int N>
 void fixed_linear_sum(realtype a, N_Vector xv, realtype b, N_Vector yv, N_Vector zv) {
   double *x = NV_DATA_S(xv), *y = NV_DATA_S(yv), *z = NV_DATA_S(zv);
-  if (b == 1 && zv == yv) return axpy<N>(a, x, y);
-  if (a == 1 && zv == xv) return axpy<N>(b, y, x);
-  if (a == 1 && b == 1) return each<N>([&](int i) { z[i] = x[i] + y[i]; });
-  if (a == 1 && b == -1) return each<N>([&](int i) { z[i] = x[i] - y[i]; });
-  if (a == -1 && b == 1) return each<N>([&](int i) { z[i] = y[i] - x[i]; });
-  if (a == 1) return each<N>([&](int i) { z[i] = (b * y[i]) + x[i]; });
-  if (b == 1) return each<N>([&](int i) { z[i] = (a * x[i]) + y[i]; });
-  if (a == -1) return each<N>([&](int i) { z[i] = (b * y[i]) - x[i]; });
-  if (b == -1) return each<N>([&](int i) { z[i] = (a * x[i]) - y[i]; });
-  if (a == b) return each<N>([&](int i) { z[i] = a * (x[i] + y[i]); });
-  if (a == -b) return each<N>([&](int i) { z[i] = a * (x[i] - y[i]); });
-  each<N>([&](int i) { z[i] = (a * x[i]) + (b * y[i]); });
+  const int n = static_cast<int>(NV_LENGTH_S(xv));
+  if (b == 1 && zv == yv) return axpy<N>(n, a, x, y);
+  if (a == 1 && zv == xv) return axpy<N>(n, b, y, x);
+  if (a == 1 && b == 1) return each<N>(n, [&](int i) { z[i] = x[i] + y[i]; });
+  if (a == 1 && b == -1) return each<N>(n, [&](int i) { z[i] = x[i] - y[i]; });
+  if (a == -1 && b == 1) return each<N>(n, [&](int i) { z[i] = y[i] - x[i]; });
+  if (a == 1) return each<N>(n, [&](int i) { z[i] = (b * y[i]) + x[i]; });
+  if (b == 1) return each<N>(n, [&](int i) { z[i] = (a * x[i]) + y[i]; });
+  if (a == -1) return each<N>(n, [&](int i) { z[i] = (b * y[i]) - x[i]; });
+  if (b == -1) return each<N>(n, [&](int i) { z[i] = (a * x[i]) - y[i]; });
+  if (a == b) return each<N>(n, [&](int i) { z[i] = a * (x[i] + y[i]); });
+  if (a == -b) return each<N>(n, [&](int i) { z[i] = a * (x[i] - y[i]); });
+  each<N>(n, [&](int i) { z[i] = (a * x[i]) + (b * y[i]); });
 }
 
 template <int N>
 void fixed_scale(realtype c, N_Vector xv, N_Vector zv) {
   double *x = NV_DATA_S(xv), *z = NV_DATA_S(zv);
-  if (zv == xv) each<N>([&](int i) { x[i] *= c; });
-  else if (c == 1) each<N>([&](int i) { z[i] = x[i]; });
-  else if (c == -1) each<N>([&](int i) { z[i] = -x[i]; });
-  else each<N>([&](int i) { z[i] = c * x[i]; });
+  const int n = static_cast<int>(NV_LENGTH_S(xv));
+  if (zv == xv) each<N>(n, [&](int i) { x[i] *= c; });
+  else if (c == 1) each<N>(n, [&](int i) { z[i] = x[i]; });
+  else if (c == -1) each<N>(n, [&](int i) { z[i] = -x[i]; });
+  else each<N>(n, [&](int i) { z[i] = c * x[i]; });
 }
 
 template <int N>
 void fixed_const(realtype c, N_Vector zv) {
   double* z = NV_DATA_S(zv);
-  each<N>([&](int i) { z[i] = c; });
+  const int n = static_cast<int>(NV_LENGTH_S(zv));
+  each<N>(n, [&](int i) { z[i] = c; });
 }
 
 template <int N>
 realtype fixed_wrms_norm(N_Vector xv, N_Vector wv) {
   const double *x = NV_DATA_S(xv), *w = NV_DATA_S(wv);
+  const int n = N > 0 ? N : static_cast<int>(NV_LENGTH_S(xv));
   double sum = 0;  // in order, as N_VWSqrSumLocal_Serial
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < n; ++i) {
     const double p = x[i] * w[i];
     sum += p * p;
   }
-  const double mean = sum / N;
+  const double mean = sum / n;
   return mean <= 0 ? 0.0 : std::sqrt(mean);
 }
 
@@ -97,7 +103,8 @@ int fixed_linear_combination(int nvec, realtype* c, N_Vector* X, N_Vector zv) {
   if (nvec < 1) return -1;
   fixed_scale<N>(c[0], X[0], zv);
   double* z = NV_DATA_S(zv);
-  for (int k = 1; k < nvec; ++k) axpy<N>(c[k], NV_DATA_S(X[k]), z);
+  const int n = static_cast<int>(NV_LENGTH_S(zv));
+  for (int k = 1; k < nvec; ++k) axpy<N>(n, c[k], NV_DATA_S(X[k]), z);
   return 0;
 }
 
@@ -125,6 +132,8 @@ void detail::use_fixed_length_ops(N_Vector v) {
   if (!install_length(v, std::make_integer_sequence<int, 3 * kMaxJoints>{}))
     throw std::logic_error("use_fixed_length_ops: wrong length");
 }
+
+void detail::use_any_length_ops(N_Vector v) { install_ops<0>(v); }
 
 template <class Arm>
 struct BasicPlantIntegrator<Arm>::Impl {
@@ -308,9 +317,10 @@ BasicPlantIntegrator<Arm>::BasicPlantIntegrator(const typename Arm::Model& plant
   s.y = N_VNew_Serial(s.total_length(), s.ctx);
   if (!s.y) throw std::runtime_error("N_VNew_Serial failed");
   N_VConst(0.0, s.y);
-  // ARKStep's vectors are clones of y and inherit its operations; with a tangent, SUNDIALS' own,
-  // which do element by element what the fixed-length ones do (so the state keeps its bits)
+  // ARKStep's vectors are clones of y and inherit its operations; with a tangent, the same ones for
+  // a length known at run time (element by element the same: the state keeps its bits)
   if (directions == 0) detail::use_fixed_length_ops(s.y);
+  else detail::use_any_length_ops(s.y);
   s.mem = ARKStepCreate(&Impl::rhs, nullptr, 0.0, s.y, s.ctx);
   if (!s.mem) throw std::runtime_error("ARKStepCreate failed");
   ARKStepSetUserData(s.mem, &s);

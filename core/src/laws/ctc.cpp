@@ -31,7 +31,7 @@ class Ctc final : public law_detail::ModelBasedController<Arm> {
                Vec& v, TangentN& dv) override {
     const int p = static_cast<int>(dQ.cols());
     if (d_integral_.cols() != p) d_integral_.setZero(joints(), p);
-    law_detail::joint_blocks(joints(), p, dv, [&](int i, auto jet, auto store) {
+    law_detail::joint_blocks(joints(), p, dv, [&](int i, int, auto jet, auto store) {
       const Jet e = jet(in.q_d[i] - in.q[i], dQ, -1), de = jet(in.dq_d[i] - in.dq[i], dV, -1);
       const Jet integral = jet(integral_[i], d_integral_);
       const Jet vi = in.qdd_d[i] + jet(kp_[i], dg[0]) * e + jet(kd_[i], dg[1]) * de + jet(ki_[i], dg[2]) * integral;

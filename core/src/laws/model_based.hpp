@@ -35,8 +35,9 @@ inline T sat(const T& s, const T& h) {
 }
 
 /// A law's tangent, joint by joint and block by block of its P directions (docs/GRADIENTS.md):
-/// body(i, col, width, jet) where jet(x, t, sign = 1) makes x a Jet with the derivatives of row i
-/// of `t` in the block; `store(j, t)` writes a Jet's back. dv is sized n x P first.
+/// body(i, block, jet, store) where jet(x, t, sign = 1) makes x a Jet with the derivatives of row
+/// i of `t` in the block, and store(j, t) writes a Jet's back. dv is sized n x P first.
+inline constexpr int kMaxBlocks = (kMaxTangentDirections + detail::kJetWidth - 1) / detail::kJetWidth;
 template <class Body>
 inline void joint_blocks(int joints, int directions, TangentN& dv, Body&& body) {
   dv.resize(joints, directions);
@@ -44,7 +45,7 @@ inline void joint_blocks(int joints, int directions, TangentN& dv, Body&& body) 
     detail::for_each_block(directions, [&](int col, int width) {
       const auto jet = [&](double x, const TangentN& t, double sign = 1) { return detail::jet(x, t, i, col, width, sign); };
       const auto store = [&](const Jet& j, TangentN& t) { detail::store(j, t, i, col, width); };
-      body(i, jet, store);
+      body(i, col / detail::kJetWidth, jet, store);
     });
 }
 

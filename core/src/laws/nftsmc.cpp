@@ -33,7 +33,7 @@ class Nftsmc final : public law_detail::ModelBasedController<Arm> {
   }
   void tangent(const typename Base::Input& in, double, const GainsTangent& dg, const TangentN& dQ, const TangentN& dV,
                Vec& v, TangentN& dv) override {
-    law_detail::joint_blocks(joints(), static_cast<int>(dQ.cols()), dv, [&](int i, auto jet, auto store) {
+    law_detail::joint_blocks(joints(), static_cast<int>(dQ.cols()), dv, [&](int i, int, auto jet, auto store) {
       Jet s;
       const Jet vi = command(jet(in.q_d[i] - in.q[i], dQ, -1), jet(in.dq_d[i] - in.dq[i], dV, -1), in.qdd_d[i],
                              jet(alpha_[i], dg[0]), jet(beta_[i], dg[2]), jet(k1_[i], dg[4]), jet(k2_[i], dg[5]),

@@ -2,6 +2,8 @@
 // with signed powers, reaching law ds = -K1 s - K2 sat(s) with sat(s) = sign(s) for |s| >= phi, h s
 // inside, h = 1/Delta^(alpha/beta), phi = 1/h. The derivative term mu2 (k/l) |e|^(k/l - 1) de is
 // singular at e = 0; |e| is floored at eps there (docs/CONTROL.md).
+#include <array>
+
 #include "model_based.hpp"
 #include "rate_bounds.hpp"
 
@@ -34,12 +36,23 @@ class SmcIerl final : public law_detail::ModelBasedController<Arm> {
   }
   void tangent(const typename Base::Input& in, double, const GainsTangent& dg, const TangentN& dQ, const TangentN& dV,
                Vec& v, TangentN& dv) override {
-    law_detail::joint_blocks(joints(), static_cast<int>(dQ.cols()), dv, [&](int i, auto jet, auto store) {
-      const Jet eps = jet(eps_, dg[kEps]), delta = jet(delta_, dg[kDelta]), ab = jet(ab_, dg[kAlphaOverBeta]);
+    struct Shared {  // the one-number gains' Jets, the same on every joint: once per block
+      Jet r1, r2, eps, log_eps, h;
+    };
+    std::array<Shared, law_detail::kMaxBlocks> shared;
+    law_detail::joint_blocks(joints(), static_cast<int>(dQ.cols()), dv, [&](int i, int block, auto jet, auto store) {
+      Shared& c = shared[static_cast<std::size_t>(block)];
+      if (i == 0) {
+        c.r1 = jet(r1_, dg[kMOverP]);
+        c.r2 = jet(r2_, dg[kKOverL]);
+        c.eps = jet(eps_, dg[kEps]);
+        c.log_eps = log(c.eps);
+        c.h = 1.0 / pow(jet(delta_, dg[kDelta]), jet(ab_, dg[kAlphaOverBeta]));
+      }
       Jet s;
       const Jet vi = command(jet(in.q_d[i] - in.q[i], dQ, -1), jet(in.dq_d[i] - in.dq[i], dV, -1), in.qdd_d[i],
                              jet(mu1_[i], dg[kMu1]), jet(mu2_[i], dg[kMu2]), jet(k1_[i], dg[kK1]), jet(k2_[i], dg[kK2]),
-                             jet(r1_, dg[kMOverP]), jet(r2_, dg[kKOverL]), eps, log(eps), 1.0 / pow(delta, ab), s);
+                             c.r1, c.r2, c.eps, c.log_eps, c.h, s);
       v[i] = vi.a;
       store(vi, dv);
     });

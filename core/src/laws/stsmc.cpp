@@ -40,7 +40,7 @@ class Stsmc final : public law_detail::ModelBasedController<Arm> {
                Vec& v, TangentN& dv) override {
     const int p = static_cast<int>(dQ.cols());
     if (d_z_.cols() != p) d_z_.setZero(joints(), p);
-    law_detail::joint_blocks(joints(), p, dv, [&](int i, auto jet, auto store) {
+    law_detail::joint_blocks(joints(), p, dv, [&](int i, int, auto jet, auto store) {
       Jet s, z = jet(z_[i], d_z_);
       const Jet vi = command(jet(in.q_d[i] - in.q[i], dQ, -1), jet(in.dq_d[i] - in.dq[i], dV, -1), in.qdd_d[i],
                              jet(lambda_[i], dg[0]), jet(k1_[i], dg[1]), jet(k2_[i], dg[2]), dt, z, s);

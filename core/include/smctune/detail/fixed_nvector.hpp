@@ -10,5 +10,8 @@ namespace smctune::detail {
 /// special cases and the same arithmetic in the same order as SUNDIALS 6.4.1's serial vector with
 /// its default operations (fused operations off), so the same bits, in fewer instructions. Throws std::logic_error for another length.
 void use_fixed_length_ops(_generic_N_Vector* v);
+/// The same operations for a vector of any length (the length read at each call): the plant's
+/// state augmented by its tangent (docs/GRADIENTS.md).
+void use_any_length_ops(_generic_N_Vector* v);
 
 }  // namespace smctune::detail
