@@ -368,5 +368,10 @@ TEST(Gradients, JobsThatCannotBeDifferentiatedSayWhy) {
   EXPECT_NE(error_of({{"pipeline", {{{"algorithm", "polish"}, {"jacobian", "exact"}}}}}).find("jacobian: applies to ceres stages only"),
             std::string::npos);
   EXPECT_NE(error_of({{"pipeline", {{{"algorithm", "ceres"}, {"jacobian", "analytic"}}}}}).find("jacobian"), std::string::npos);
+  EXPECT_NE(error_of({{"pipeline", {{{"algorithm", "polish"}, {"ceres_initial_radius", 1.0}}}}})
+                .find("ceres_initial_radius: applies to ceres stages only"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"pipeline", {{{"algorithm", "ceres"}, {"ceres_initial_radius", 0.0}}}}}).find("ceres_initial_radius: must be in"),
+            std::string::npos);
 }
 

@@ -200,6 +200,7 @@ std::string run_ceres(StageRun& run, const Objective& objective, const StageOpti
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = options.ceres_max_iterations;
+  so.initial_trust_region_radius = options.ceres_initial_radius;
   so.num_threads = 1;  // one residual block; parallelism lives inside the objective
   so.function_tolerance = options.ftol_rel;
   so.parameter_tolerance = options.xtol_rel;
@@ -446,6 +447,7 @@ void StageOptions::validate(const Where& at) const {
   if (!(xtol_rel >= 0) || !std::isfinite(xtol_rel)) (at / "xtol_rel").fail("must be finite and >= 0", xtol_rel);
   if (!(ftol_rel >= 0) || !std::isfinite(ftol_rel)) (at / "ftol_rel").fail("must be finite and >= 0", ftol_rel);
   if (!(ceres_max_iterations > 0)) (at / "ceres_max_iterations").fail("must be > 0", ceres_max_iterations);
+  (at / "ceres_initial_radius").check_range(ceres_initial_radius, 1e-6, 1e16);
   if (!(ceres_relative_step > 0 && ceres_relative_step < 0.5))
     (at / "ceres_relative_step").fail("must be in (0, 0.5)", ceres_relative_step);
   (at / "polish_step").check_range(polish_step, 0, 0.25, true);

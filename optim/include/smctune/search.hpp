@@ -104,6 +104,9 @@ struct StageOptions {
   int ceres_max_iterations = 20;           ///< ceres: trust-region iterations
   double ceres_relative_step = 1e-3;       ///< ceres: central-difference step in u (relative)
   JacobianKind jacobian = JacobianKind::numeric;  ///< ceres: how the Jacobian is computed
+  /// ceres: the initial trust-region radius (Ceres' initial_trust_region_radius; its default 1e4
+  /// makes the first steps nearly Gauss-Newton's: docs/GRADIENTS.md measures 1 on the exact stage).
+  double ceres_initial_radius = 1e4;
   /// polish: the step in unit coordinates at which it ends, in (0, 0.25]: it starts at 4x this,
   /// halves when no single-parameter step +-step improves, and stops at this step once neither
   /// such a step nor a candidate of the objective improves (docs/TUNING.md).
@@ -122,8 +125,12 @@ struct StageOptions {
     a("ftol_rel", s.ftol_rel);
     a("ceres_max_iterations", s.ceres_max_iterations);
     a("ceres_relative_step", s.ceres_relative_step);
-    if (Archive::kReading || s.jacobian != JacobianKind::numeric)  // records before it stay as they were
+    // written only when set, so that records from before these keys stay as they were
+    if (Archive::kReading || s.jacobian != JacobianKind::numeric)
       a("jacobian", only_if(s.algorithm == Algorithm::ceres, s.jacobian, "applies to ceres stages only"));
+    if (Archive::kReading || s.ceres_initial_radius != 1e4)
+      a("ceres_initial_radius",
+        only_if(s.algorithm == Algorithm::ceres, s.ceres_initial_radius, "applies to ceres stages only"));
     a("polish_step", s.polish_step);
   }
   /// Every constraint; InputError naming `at` (the stage's path) and the field.
