@@ -53,7 +53,7 @@ class LoopTangent {
   }
   void start(const LoopProfile* loop, const BasicTransport<Vec>* transport) {
     difference_ = loop && loop->velocity == VelocitySource::difference;
-    if (transport) queue_.assign(static_cast<std::size_t>(transport->whole_periods() + 2), zero());
+    if (transport) queue_.assign(static_cast<std::size_t>(transport->whole_periods() + 2), zero_);
     split_ = transport && transport->split() > 0;
   }
   /// The reading's tangent, from the state's.
@@ -136,7 +136,6 @@ class LoopTangent {
 
  private:
   static double law_sign(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
-  TangentN zero() const { return TangentN::Zero(n_, p_); }
   /// The command pushed `age` samples ago (the hold, zero tangent, before any).
   const TangentN& at(int age) const {
     if (age >= pushed_) return zero_;
