@@ -106,7 +106,7 @@ class LoopTangent {
     geometric_jacobian(plant_chain_, ws_, VecN(q), jacobian_);
     const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxTangentDirections> dp =
         jacobian_.topRows<3>() * s.q;
-    tool_ += dp.transpose() * (p - p_d);
+    tool_.noalias() += dp.transpose() * (p - p_d);  // no temporary: nothing allocated per period
     for (int i = 0; i < n_; ++i) effort_ += (2 * tau[i] * dt_) * dtau_.row(i).transpose();
     if (samples_ > 0)
       for (int i = 0; i < n_; ++i)
