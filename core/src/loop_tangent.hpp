@@ -96,8 +96,7 @@ class LoopTangent {
   /// the queued command's of the part (older: the first part of a period cut by the latency).
   void hold(bool older) {
     if (queue_.empty()) return plant_->hold_tangent(dtau_);
-    const int whole = static_cast<int>(queue_.size()) - 2;
-    plant_->hold_tangent(at(older ? whole + 1 : whole));
+    plant_->hold_tangent(queued(older));
   }
   /// Sample k's contribution to the metrics' derivatives: the tool error, the effort, the total
   /// variations of the command and (real loop) of the applied torque.
@@ -114,7 +113,7 @@ class LoopTangent {
     last_tau_ = dtau_;
     last_tau_value_ = tau;
     if (applied) {
-      const TangentN& da = lag_ > 0 ? s.tau_a : at(split_ ? static_cast<int>(queue_.size()) - 1 : static_cast<int>(queue_.size()) - 2);
+      const TangentN& da = lag_ > 0 ? s.tau_a : queued(split_);
       if (samples_ > 0)
         for (int i = 0; i < n_; ++i)
           applied_variation_ +=
@@ -136,6 +135,11 @@ class LoopTangent {
 
  private:
   static double law_sign(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
+  /// The tangent of the command the transport holds: older() or newer() (BasicTransport).
+  const TangentN& queued(bool older) const {
+    const int whole = static_cast<int>(queue_.size()) - 2;
+    return at(older ? whole + 1 : whole);
+  }
   /// The command pushed `age` samples ago (the hold, zero tangent, before any).
   const TangentN& at(int age) const {
     if (age >= pushed_) return zero_;

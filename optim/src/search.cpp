@@ -127,10 +127,13 @@ struct CeresResiduals {
   StageRun* run;
   std::vector<double> u0, v0;
   mutable std::vector<double> u;
+  /// Ceres' point v as the unit point u (held in `u`).
+  const double* unit(const double* v) const {
+    for (std::size_t i = 0; i < u.size(); ++i) u[i] = v[i] == v0[i] ? u0[i] : v[i] - 1.0;
+    return u.data();
+  }
   bool operator()(double const* const* parameters, double* residuals) const {
-    for (std::size_t i = 0; i < u.size(); ++i)
-      u[i] = parameters[0][i] == v0[i] ? u0[i] : parameters[0][i] - 1.0;
-    return run->residuals_at(u.data(), residuals);
+    return run->residuals_at(unit(parameters[0]), residuals);
   }
 };
 
@@ -144,10 +147,7 @@ class ExactResiduals final : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (!(jacobians && jacobians[0])) return map_(parameters, residuals);
-    std::vector<double>& u = map_.u;
-    for (std::size_t i = 0; i < u.size(); ++i)
-      u[i] = parameters[0][i] == map_.v0[i] ? map_.u0[i] : parameters[0][i] - 1.0;
-    return map_.run->residual_jacobian_at(u.data(), residuals, jacobians[0]);
+    return map_.run->residual_jacobian_at(map_.unit(parameters[0]), residuals, jacobians[0]);
   }
 
  private:
